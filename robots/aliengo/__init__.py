@@ -1,0 +1,5 @@
+"""Unitree Aliengo."""
+
+from .robot import ALIENGO
+
+__all__ = ["ALIENGO"]

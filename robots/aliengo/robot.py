@@ -1,0 +1,16 @@
+"""Unitree Aliengo as omninet controls it (model facts are in ``aliengo.xml``)."""
+
+from ..spec import RobotSpec, leg_pose
+
+ALIENGO = RobotSpec(
+    name="aliengo",
+    # authors' Aliengo default pose: hips +0.06 left / -0.06 right (outward), thighs 0.9 / 1.1, calves -1.8
+    default_joint_pos=leg_pose((0.06, 0.9, -1.8), (0.06, 1.1, -1.8)),
+    kp=40.0,  # paper III-A-2 (authors' Aliengo config uses the same gains)
+    kd=1.2,
+    spawn_height=0.36,  # authors' Aliengo init_state z
+    nominal_height=0.34,
+    foot_radius=0.0265,
+    body_length=0.647,  # trunk collision box length (no official overall length in the URDF package)
+    total_mass=20.638,
+)

@@ -1,0 +1,17 @@
+"""Unitree Go2 as omninet controls it (model facts are in ``go2.xml``)."""
+
+from ..spec import RobotSpec, leg_pose
+
+GO2 = RobotSpec(
+    name="go2",
+    # authors' Go2 default pose: hips -0.05 left / +0.05 right (feet slightly inward), thighs 0.8 front /
+    # 1.0 rear, calves -1.5 (omni_jump_facts §1, §9 #24)
+    default_joint_pos=leg_pose((-0.05, 0.8, -1.5), (-0.05, 1.0, -1.5)),
+    kp=40.0,  # paper III-A-2
+    kd=1.2,  # paper III-A-2
+    spawn_height=0.34,  # authors' init_state z
+    nominal_height=0.34,  # authors' apex reset value and height-scan offset
+    foot_radius=0.022,
+    body_length=0.70,  # Unitree's published L x W x H 0.70 x 0.31 x 0.40 m
+    total_mass=15.019,
+)

@@ -1,0 +1,76 @@
+"""What the rest of omninet needs to know about a robot, in one place.
+
+The joint order FL, FR, RL, RR x (hip, thigh, calf) is the order of qpos[7:], of qvel[6:], of the
+actuators, of actions and of every 12-vector in observations, rewards and exports. The MJCF files are
+written in that order (``robots/make_models.py``); ``omninet_gym.sim`` checks it when it loads a model.
+
+Numbers that are physical facts of the model (masses, joint ranges, torque limits) live in the MJCF and
+are read from the compiled model; this spec only holds what the controller layer chooses on top of it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+LEGS: tuple[str, ...] = ("FL", "FR", "RL", "RR")
+"""Leg order: front-left, front-right, rear-left, rear-right."""
+
+JOINT_PARTS: tuple[str, ...] = ("hip", "thigh", "calf")
+"""Joint order inside a leg."""
+
+JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{part}_joint" for leg in LEGS for part in JOINT_PARTS)
+"""MJCF joint names in policy order (12)."""
+
+FOOT_NAMES: tuple[str, ...] = tuple(f"{leg}_foot" for leg in LEGS)
+"""Foot body / site / geom names in leg order."""
+
+SDK_ORDER: tuple[int, ...] = (3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8)
+"""Unitree SDK motor index order (FR, FL, RR, RL): ``sdk[i] = policy[SDK_ORDER[i]]`` and vice versa."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotSpec:
+    """A quadruped as the env and the learner see it."""
+
+    name: str
+    """Registry name, e.g. ``"go2"``."""
+    default_joint_pos: tuple[float, ...]
+    """Nominal pose q^ (12, policy order), the zero of the action space (paper Sec. II-B-2)."""
+    kp: float
+    """Joint stiffness [N m/rad] of the position actuators (paper III-A-2: 40)."""
+    kd: float
+    """Joint damping [N m s/rad] of the position actuators (paper III-A-2: 1.2)."""
+    spawn_height: float
+    """Base height [m] at which episodes start (the authors' init_state z)."""
+    nominal_height: float
+    """Base height [m] standing at q^; the apex tracker's value on the ground and the height-scan offset."""
+    foot_radius: float
+    """Foot sphere radius [m]."""
+    body_length: float
+    """Overall body length [m] used to normalise jump length (paper Table III)."""
+    total_mass: float
+    """Total mass [kg] of the published model, checked by the tests."""
+
+    @property
+    def model_dir(self) -> Path:
+        return Path(__file__).resolve().parent / self.name
+
+    def scene_path(self, terrain: str = "flat") -> Path:
+        """MJCF scene with the robot on ``flat`` or ``rough`` ground."""
+        if terrain not in ("flat", "rough"):
+            raise ValueError(f"unknown terrain {terrain!r}; valid: 'flat', 'rough'")
+        return self.model_dir / f"scene_{terrain}.xml"
+
+    @property
+    def robot_path(self) -> Path:
+        return self.model_dir / f"{self.name}.xml"
+
+
+def leg_pose(front: tuple[float, float, float], rear: tuple[float, float, float]) -> tuple[float, ...]:
+    """12-vector from left-leg (hip, thigh, calf) values; right legs mirror the hip angle."""
+    out: list[float] = []
+    for leg in LEGS:
+        hip, thigh, calf = front if leg[0] == "F" else rear
+        out += [hip if leg[1] == "L" else -hip, thigh, calf]
+    return tuple(out)

@@ -1,0 +1,44 @@
+"""omninet: omnidirectional, height-commanded quadruped jumping (OmniNet, RA-L 2025) in batched MuJoCo."""
+
+from setuptools import setup
+
+setup(
+    name="omninet",
+    version="0.1.0",
+    description="OmniNet quadruped jumping: batched MuJoCo gymnasium envs and an rsl-rl learner with a height estimator",
+    long_description=open("README.md", encoding="utf-8").read(),
+    long_description_content_type="text/markdown",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    # robots/ is installed as the package ``omninet_robots`` so the top-level namespace stays clean
+    packages=[
+        "omninet_gym",
+        "omninet_gym.sim",
+        "omninet_rl",
+        "omninet_robots",
+        "omninet_robots.go2",
+        "omninet_robots.aliengo",
+    ],
+    package_dir={"omninet_robots": "robots"},
+    package_data={"omninet_robots": ["*/*.xml", "*/policies/*.onnx", "*/policies/*.json", "*/policies/*.md"]},
+    install_requires=[
+        "torch>=2.6",
+        "numpy>=1.26",
+        "mujoco==4.0.0",
+        "gymnasium==1.4.0",
+        "rsl-rl-lib==5.5.1",
+        "tensordict>=0.10",
+        "pytorch-kinematics==0.10.0",
+        "rerun-sdk==0.41.0",
+        "pyyaml>=6",
+        "tensorboard>=2.14",
+        "onnx>=1.17",
+        "onnxscript>=0.2",
+    ],
+    extras_require={
+        "test": ["pytest>=8", "onnxruntime>=1.20", "ruff>=0.6", "matplotlib>=3.8"],
+        "viz": ["matplotlib>=3.8"],
+        "warp": ["mujoco-warp==4.0.0", "warp-lang==1.19.0"],
+    },
+    classifiers=["Programming Language :: Python :: 3", "Topic :: Scientific/Engineering :: Artificial Intelligence"],
+)
