@@ -271,16 +271,6 @@ def robot_xml(t: RobotTables, spec: RobotSpec) -> str:
                 f'ctrlrange="{_f(rng[0])} {_f(rng[1])}" forcerange="{_f(-e)} {_f(e)}"/>'
             )
     w(f"{ind}</actuator>")
-    w(f"{ind}<sensor>")
-    # Contact sensors against the terrain geom, which every scene names "floor". Each gives
-    # (number of contacts, net force xyz); "netforce" sums all contacts of the pair.
-    for leg in LEGS:
-        w(f'{ind*2}<contact name="{leg}_foot_contact" body1="{leg}_foot" geom2="floor" data="found force" reduce="netforce"/>')
-    w(f'{ind*2}<contact name="trunk_contact" body1="base" geom2="floor" data="found force" reduce="netforce"/>')
-    for part in ("hip", "thigh", "calf"):
-        for leg in LEGS:
-            w(f'{ind*2}<contact name="{leg}_{part}_contact" body1="{leg}_{part}" geom2="floor" data="found force" reduce="netforce"/>')
-    w(f"{ind}</sensor>")
     w(f"{ind}<keyframe>")
     qj = list(spec.default_joint_pos)
     qpos = [0.0, 0.0, spec.spawn_height, 1.0, 0.0, 0.0, 0.0, *qj]
@@ -288,6 +278,22 @@ def robot_xml(t: RobotTables, spec: RobotSpec) -> str:
     w(f"{ind}</keyframe>")
     w("</mujoco>")
     return "\n".join(out) + "\n"
+
+
+def sensors_xml() -> str:
+    """Contact sensors against the terrain geom, which every scene names "floor" (so they live in the scenes
+    and the robot file compiles alone). Each gives (number of contacts, net force xyz) of that body pair."""
+    lines = ["  <sensor>"]
+    for leg in LEGS:
+        lines.append(f'    <contact name="{leg}_foot_contact" body1="{leg}_foot" geom2="floor" data="found force" reduce="netforce"/>')
+    lines.append('    <contact name="trunk_contact" body1="base" geom2="floor" data="found force" reduce="netforce"/>')
+    for part in ("hip", "thigh", "calf"):
+        for leg in LEGS:
+            lines.append(
+                f'    <contact name="{leg}_{part}_contact" body1="{leg}_{part}" geom2="floor" data="found force" reduce="netforce"/>'
+            )
+    lines.append("  </sensor>")
+    return "\n".join(lines) + "\n"
 
 
 OPTION = (
@@ -301,8 +307,8 @@ def scene_xml(t: RobotTables, rough: bool) -> str:
     if rough:
         asset = (
             "  <asset>\n"
-            "    <!-- 16 m x 16 m at 0.05 m resolution; heights are written by omninet_gym.terrain at load time -->\n"
-            '    <hfield name="terrain" nrow="321" ncol="321" size="8 8 0.2 0.1"/>\n'
+            "    <!-- 24 m x 24 m at 0.1 m resolution; heights are written by omninet_gym.terrain at load time -->\n"
+            '    <hfield name="terrain" nrow="241" ncol="241" size="12 12 0.2 0.1"/>\n'
             "  </asset>\n"
         )
         floor = '<geom name="floor" type="hfield" hfield="terrain" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" rgba="0.45 0.5 0.45 1"/>'
@@ -321,6 +327,7 @@ def scene_xml(t: RobotTables, rough: bool) -> str:
         '    <light pos="0 0 4" dir="0 0 -1" directional="true"/>\n'
         f"    {floor}\n"
         "  </worldbody>\n"
+        f"{sensors_xml()}"
         "</mujoco>\n"
     )
 

@@ -125,25 +125,6 @@
     <position class="go2" name="RR_thigh" joint="RR_thigh_joint" ctrlrange="-0.5236 4.5379" forcerange="-23.7 23.7"/>
     <position class="go2" name="RR_calf" joint="RR_calf_joint" ctrlrange="-2.7227 -0.83776" forcerange="-45.43 45.43"/>
   </actuator>
-  <sensor>
-    <contact name="FL_foot_contact" body1="FL_foot" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="FR_foot_contact" body1="FR_foot" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="RL_foot_contact" body1="RL_foot" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="RR_foot_contact" body1="RR_foot" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="trunk_contact" body1="base" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="FL_hip_contact" body1="FL_hip" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="FR_hip_contact" body1="FR_hip" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="RL_hip_contact" body1="RL_hip" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="RR_hip_contact" body1="RR_hip" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="FL_thigh_contact" body1="FL_thigh" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="FR_thigh_contact" body1="FR_thigh" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="RL_thigh_contact" body1="RL_thigh" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="RR_thigh_contact" body1="RR_thigh" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="FL_calf_contact" body1="FL_calf" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="FR_calf_contact" body1="FR_calf" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="RL_calf_contact" body1="RL_calf" geom2="floor" data="found force" reduce="netforce"/>
-    <contact name="RR_calf_contact" body1="RR_calf" geom2="floor" data="found force" reduce="netforce"/>
-  </sensor>
   <keyframe>
     <key name="home" qpos="0 0 0.34 1 0 0 0 -0.05 0.8 -1.5 0.05 0.8 -1.5 -0.05 1 -1.5 0.05 1 -1.5" ctrl="-0.05 0.8 -1.5 0.05 0.8 -1.5 -0.05 1 -1.5 0.05 1 -1.5"/>
   </keyframe>

@@ -7,4 +7,23 @@
     <light pos="0 0 4" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" rgba="0.5 0.55 0.6 1"/>
   </worldbody>
+  <sensor>
+    <contact name="FL_foot_contact" body1="FL_foot" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="FR_foot_contact" body1="FR_foot" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="RL_foot_contact" body1="RL_foot" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="RR_foot_contact" body1="RR_foot" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="trunk_contact" body1="base" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="FL_hip_contact" body1="FL_hip" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="FR_hip_contact" body1="FR_hip" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="RL_hip_contact" body1="RL_hip" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="RR_hip_contact" body1="RR_hip" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="FL_thigh_contact" body1="FL_thigh" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="FR_thigh_contact" body1="FR_thigh" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="RL_thigh_contact" body1="RL_thigh" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="RR_thigh_contact" body1="RR_thigh" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="FL_calf_contact" body1="FL_calf" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="FR_calf_contact" body1="FR_calf" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="RL_calf_contact" body1="RL_calf" geom2="floor" data="found force" reduce="netforce"/>
+    <contact name="RR_calf_contact" body1="RR_calf" geom2="floor" data="found force" reduce="netforce"/>
+  </sensor>
 </mujoco>

@@ -1,0 +1,102 @@
+"""Env-step throughput vs raw physics on the same model and settings.
+
+    python bench/sim_throughput.py --num-envs 4096 [--steps 50] [--task jump] [--robot go2] [--json]
+
+"full" times ``env.step`` (actions -> targets, physics, state read, jump bookkeeping, rewards, terminations,
+resets, observations). "raw" times the backend alone (targets -> physics, no reads) on the env's own
+backend, driven by the same kind of actions from the same states, interleaved with the full steps so both
+see the same motion regime. Wall and process-CPU times are reported; the ratio uses wall time of quiet
+runs (CPU time is the contention-robust cross-check).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import torch
+
+import omninet_gym  # noqa: F401  (registers the ids)
+from omninet_gym.registry import make_env
+
+
+def _other_load() -> float:
+    """1-minute load average minus this process (a crude contention indicator)."""
+    return os.getloadavg()[0]
+
+
+def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, warmup: int, seed: int) -> dict:
+    env = make_env(task, robot, num_envs=num_envs, seed=seed)
+    gen = torch.Generator().manual_seed(seed)
+    c = env.cfg
+    for _ in range(warmup):  # leave the spawn drop behind: robots standing, hopping, falling, resetting
+        env.step(action_std * torch.randn(num_envs, 12, generator=gen))
+    full_wall = full_cpu = raw_wall = raw_cpu = 0.0
+    delay = env.randomizer.delay_substeps if env.randomizer.uses_delay else None
+    load0 = _other_load()
+    for _ in range(steps):
+        a = action_std * torch.randn(num_envs, 12, generator=gen)
+        # raw physics from the current states (the env steps again from the result: same regime)
+        targets = env.default_joint_pos + c.actions.scale * a
+        targets = torch.maximum(torch.minimum(targets, env.joint_range[:, 1]), env.joint_range[:, 0])
+        w0, c0 = time.perf_counter(), time.process_time()
+        env.backend.step(targets, c.sim.decimation, delay)
+        raw_wall += time.perf_counter() - w0
+        raw_cpu += time.process_time() - c0
+        w0, c0 = time.perf_counter(), time.process_time()
+        env.step(a)
+        full_wall += time.perf_counter() - w0
+        full_cpu += time.process_time() - c0
+    env.close()
+    return {
+        "num_envs": num_envs,
+        "steps": steps,
+        "task": task,
+        "robot": robot,
+        "cone": c.sim.cone,
+        "decimation": c.sim.decimation,
+        "dt": c.sim.dt,
+        "threads": env.backend.nthread if hasattr(env.backend, "nthread") else None,
+        "full_env_steps_per_s": num_envs * steps / full_wall,
+        "raw_env_steps_per_s": num_envs * steps / raw_wall,
+        "ratio_wall": raw_wall / full_wall,
+        "ratio_cpu": raw_cpu / full_cpu,
+        "full_ms_per_step": 1e3 * full_wall / steps,
+        "raw_ms_per_step": 1e3 * raw_wall / steps,
+        "full_cpu_ms_per_step": 1e3 * full_cpu / steps,
+        "raw_cpu_ms_per_step": 1e3 * raw_cpu / steps,
+        "load_avg_start": load0,
+        "load_avg_end": _other_load(),
+    }
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--num-envs", type=int, default=1024)
+    p.add_argument("--steps", type=int, default=50, help="timed policy steps")
+    p.add_argument("--warmup", type=int, default=50, help="untimed policy steps first")
+    p.add_argument("--task", default="jump")
+    p.add_argument("--robot", default="go2")
+    p.add_argument("--action-std", type=float, default=0.5, help="std of the random actions")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    a = p.parse_args()
+    r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed)
+    if a.json:
+        print(json.dumps(r))
+        return
+    print(
+        f"N={r['num_envs']} {r['task']}/{r['robot']} cone={r['cone']} threads={r['threads']}\n"
+        f"  full env.step : {r['full_env_steps_per_s']:9.0f} env-steps/s  ({r['full_ms_per_step']:.1f} ms/step, "
+        f"cpu {r['full_cpu_ms_per_step']:.1f} ms)\n"
+        f"  raw physics   : {r['raw_env_steps_per_s']:9.0f} env-steps/s  ({r['raw_ms_per_step']:.1f} ms/step, "
+        f"cpu {r['raw_cpu_ms_per_step']:.1f} ms)\n"
+        f"  ratio full/raw: {r['ratio_wall']:.3f} (wall), {r['ratio_cpu']:.3f} (cpu)   "
+        f"load avg {r['load_avg_start']:.2f} -> {r['load_avg_end']:.2f}"
+    )
+
+
+if __name__ == "__main__":
+    main()

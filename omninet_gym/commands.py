@@ -1,0 +1,95 @@
+"""User commands (v_x, v_y, yaw rate, jump height): sampled per env, resampled on a timer, or set directly."""
+
+from __future__ import annotations
+
+import warnings
+
+import torch
+
+from .config import CommandsCfg
+
+COMMAND_NAMES: tuple[str, ...] = ("lin_vel_x", "lin_vel_y", "yaw_rate", "height")
+"""Columns of the command tensor."""
+
+
+class CommandManager:
+    """Holds the (N, 4) command tensor [v_x, v_y, yaw_rate, height] of all envs."""
+
+    def __init__(self, cfg: CommandsCfg, num_envs: int, step_dt: float, device: torch.device, generator: torch.Generator):
+        self.cfg = cfg
+        self.num_envs = num_envs
+        self.device = device
+        self.gen = generator
+        self.command = torch.zeros(num_envs, 4, device=device)
+        self.resample_steps = max(1, round(cfg.resampling_time_s / step_dt))
+        self._warned = False
+        self.command[:, 3] = cfg.stand_height
+
+    @property
+    def is_jump(self) -> torch.Tensor:
+        """(N,) bool: the height command asks for a jump (not stand/trot)."""
+        return self.command[:, 3] >= self.cfg.jump_min_height
+
+    def _uniform(self, n: int, lo: float, hi: float) -> torch.Tensor:
+        return lo + (hi - lo) * torch.rand(n, device=self.device, generator=self.gen)
+
+    def resample(self, env_ids: torch.Tensor) -> None:
+        """Draw new commands for ``env_ids``."""
+        n = int(env_ids.numel())
+        if n == 0:
+            return
+        c = self.cfg
+        vx = self._uniform(n, *c.lin_vel_x)
+        vy = self._uniform(n, *c.lin_vel_y)
+        small = torch.hypot(vx, vy) <= c.min_speed
+        vx = torch.where(small, 0.0, vx)
+        vy = torch.where(small, 0.0, vy)
+        yaw = self._uniform(n, *c.yaw_rate)
+        if c.zero_yaw_probability > 0:
+            yaw = torch.where(self._uniform(n, 0, 1) < c.zero_yaw_probability, 0.0, yaw)
+        if c.height_levels:
+            levels = torch.tensor(c.height_levels, device=self.device)
+            h = levels[torch.randint(len(levels), (n,), device=self.device, generator=self.gen)]
+        else:
+            h = self._uniform(n, *c.height)
+        stand = self._uniform(n, 0, 1) < c.stand_probability
+        h = torch.where(stand, c.stand_height, h)
+        self.command[env_ids] = torch.stack([vx, vy, yaw, h], dim=-1)
+
+    def resample_due(self, episode_length: torch.Tensor) -> None:
+        """Resample envs whose episode time hit a multiple of the resampling period."""
+        due = (episode_length % self.resample_steps == 0) & (episode_length > 0)
+        ids = due.nonzero().squeeze(-1)
+        if ids.numel():
+            self.resample(ids)
+
+    def ranges(self) -> torch.Tensor:
+        """(4, 2) min/max of each command column over everything ``resample`` can draw."""
+        c = self.cfg
+        hs = list(c.height_levels) if c.height_levels else list(c.height)
+        hs.append(c.stand_height)
+        return torch.tensor(
+            [list(c.lin_vel_x), list(c.lin_vel_y), list(c.yaw_rate), [min(hs), max(hs)]], device=self.device
+        )
+
+    def set(self, command: torch.Tensor, env_ids: torch.Tensor | None = None) -> None:
+        """Set commands (n, 4) or (4,) for ``env_ids`` (all if None); out-of-range values are clipped
+        with one warning (or rejected with ``clip_out_of_range=False``)."""
+        command = torch.as_tensor(command, dtype=torch.float32, device=self.device)
+        if command.shape[-1] != 4 or command.dim() > 2:
+            raise ValueError(f"commands must have shape (n, 4) or (4,) as {COMMAND_NAMES}, got {tuple(command.shape)}")
+        if not torch.isfinite(command).all():
+            raise ValueError("commands must be finite")
+        ids = torch.arange(self.num_envs, device=self.device) if env_ids is None else env_ids.to(self.device)
+        command = command.expand(int(ids.numel()), 4)
+        r = self.ranges()
+        clipped = torch.maximum(torch.minimum(command, r[:, 1]), r[:, 0])
+        if not torch.equal(clipped, command):
+            bad = [COMMAND_NAMES[i] for i in range(4) if not torch.equal(clipped[:, i], command[:, i])]
+            msg = f"commands {bad} outside the trained ranges {r.tolist()}"
+            if not self.cfg.clip_out_of_range:
+                raise ValueError(msg)
+            if not self._warned:
+                warnings.warn(msg + "; clipped to the ranges", stacklevel=3)
+                self._warned = True
+        self.command[ids] = clipped

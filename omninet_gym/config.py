@@ -1,0 +1,243 @@
+"""Typed configuration tree of the batched env (one dataclass per concern, numbers cite their source).
+
+The task presets that fill these in (the paper's jump task, the trot task, per robot) are in
+``omninet_gym.tasks``. Every field has a short docstring; units are SI.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import torch
+
+
+@dataclass
+class SimCfg:
+    """Physics settings (applied to the compiled MuJoCo model before the batch is built)."""
+
+    dt: float = 0.005
+    """Physics timestep [s] (authors' sim dt)."""
+    decimation: int = 4
+    """Physics substeps per policy step: 4 x 5 ms = 50 Hz policy (omni_jump_facts §1, §9 #14)."""
+    cone: str = "pyramidal"
+    """Friction cone: ``pyramidal`` is 2x faster than ``elliptic`` while hopping and as stable (docs/simulation.md)."""
+    impratio: float = 100.0
+    """Frictional-to-normal impedance ratio; high values suppress slip at landing."""
+    iterations: int = 100
+    """Newton iteration cap. Never <= 10: capped solvers diverged or gained energy in hop tests."""
+    ls_iterations: int = 50
+    """Line-search iteration cap."""
+    tolerance: float = 1e-8
+    """Solver tolerance; Newton exits after 2.5-4 iterations at this value."""
+    nthread: int = 0
+    """Physics threads; 0 = all CPUs this process may use (``os.sched_getaffinity``)."""
+
+
+@dataclass
+class TerrainCfg:
+    """Ground the robots stand on."""
+
+    type: str = "flat"
+    """``flat`` (a plane, the paper's training terrain) or ``rough`` (a height field for landing tests)."""
+    roughness: float = 0.04
+    """Peak-to-peak height [m] of the rough terrain's random bumps."""
+    bump_scale: float = 0.4
+    """Horizontal length scale [m] of the bumps."""
+    flat_radius: float = 0.8
+    """Radius [m] of a flat patch around the spawn point, so episodes start on level ground."""
+    seed: int = 0
+    """Seed of the terrain generator (the same terrain in every env)."""
+
+
+@dataclass
+class CommandsCfg:
+    """Command sampling: v_x, v_y, yaw rate and jump height (omni_jump_facts §3.1, §9 #7)."""
+
+    resampling_time_s: float = 10.0
+    """Commands are redrawn every this many seconds of an episode, and at every reset."""
+    lin_vel_x: tuple[float, float] = (-0.2, 1.0)
+    """Forward velocity range [m/s]."""
+    lin_vel_y: tuple[float, float] = (-0.5, 0.5)
+    """Lateral velocity range [m/s]."""
+    yaw_rate: tuple[float, float] = (-0.8, 0.8)
+    """Yaw-rate range [rad/s]; sampled here (the authors' training never sampled it)."""
+    min_speed: float = 0.2
+    """Planar velocity commands with a norm at or below this are set to zero (in-place jumps)."""
+    zero_yaw_probability: float = 0.0
+    """Probability that the yaw-rate command is zero (straight jumps)."""
+    height: tuple[float, float] = (0.45, 0.70)
+    """Jump-height range [m] (base height at the apex) for jump commands."""
+    height_levels: tuple[float, ...] | None = None
+    """If set, jump heights are drawn from these values instead of the range (the authors used 0.50, 0.68)."""
+    stand_probability: float = 0.25
+    """Probability of a "stand/trot" command (height = ``stand_height``; jump terms are off)."""
+    stand_height: float = 0.32
+    """Height command [m] meaning "do not jump" (authors' class 0.32)."""
+    jump_min_height: float = 0.38
+    """Height commands below this are stand/trot commands (authors' mask)."""
+    clip_out_of_range: bool = True
+    """``set_commands`` clips values outside the ranges (one warning) instead of raising."""
+
+
+@dataclass
+class ActionsCfg:
+    """Joint-position actions: q* = q^ + scale * a, clipped to the joint limits (paper II-B-2)."""
+
+    scale: float = 0.25
+    """Action scale [rad] (authors' value)."""
+    clip: float = 100.0
+    """Raw actions are clipped to +-clip before scaling (authors' value: effectively unclipped)."""
+    clip_to_joint_limits: bool = True
+    """Clip targets to the joint ranges (the PD torque is then bounded by kp * (limit - q))."""
+
+
+@dataclass
+class ObservationsCfg:
+    """Observation groups and their scales (omni_jump_facts §2.1)."""
+
+    ang_vel_scale: float = 0.25
+    """Scale of the body angular velocity."""
+    lin_vel_cmd_scale: float = 2.0
+    """Scale of the (v_x, v_y) command."""
+    yaw_rate_cmd_scale: float = 0.25
+    """Scale of the yaw-rate command."""
+    height_cmd_scale: float = 2.0
+    """Scale of the height command."""
+    joint_vel_scale: float = 0.05
+    """Scale of the joint velocities."""
+    history_length: int = 20
+    """Frames H in the estimator's history (paper: 20 -> 920 inputs)."""
+    scan_size: tuple[int, int] = (17, 11)
+    """Height-scan points along body x and y (187 points, paper: 1.6 m x 1.0 m)."""
+    scan_spacing: float = 0.1
+    """Height-scan point spacing [m]."""
+    scan_clip: float = 1.0
+    """Scan values are clip(z_base - offset - h, -clip, clip) * scale (authors' encoding)."""
+    scan_scale: float = 5.0
+    """Scale of the height-scan values."""
+    clip: float = 100.0
+    """All observations are clipped to +-clip (authors' value)."""
+
+
+@dataclass
+class JumpCfg:
+    """Jump bookkeeping: contacts, phases, apex and the success rule (paper eq. 5)."""
+
+    contact_force: float = 1.0
+    """A foot is in contact when its vertical contact force exceeds this [N]."""
+    success_tolerance: float = 0.04
+    """A jump succeeds when |apex - h_cmd| < tolerance at touch-down (paper: +-0.04 m)."""
+    takeoff_velocity: float = 0.3
+    """On the ground, an upward base speed above this [m/s] is the take-off phase."""
+    landing_window_s: float = 0.2
+    """The landing phase lasts this long after touch-down (paper II-C: ~0.2 s)."""
+
+
+@dataclass
+class TerminationsCfg:
+    """When an episode ends early (paper III-A; omni_jump_facts §5.1, §9 #18)."""
+
+    contact_bodies: tuple[str, ...] = ("trunk", "hip", "thigh", "calf")
+    """Body groups whose ground contact terminates (paper: trunk, thigh, calf, hip)."""
+    contact_force: float = 1.0
+    """Contact force [N] above which a body counts as touching."""
+    max_roll: float = 2.4
+    """|roll| above this [rad] terminates (authors' value)."""
+    episode_length_s: float = 20.0
+    """Time-out [s]; reported as truncation."""
+
+
+@dataclass
+class DomainRandCfg:
+    """Domain randomisation (paper Table II, plus the authors' extras from omni_jump_facts §5.4)."""
+
+    payload: bool = True
+    """Add a payload to the base mass at start-up."""
+    payload_range: tuple[float, float] = (-5.0, 5.0)
+    """Payload [kg] (Table II)."""
+    friction: bool = True
+    """Randomise the robot's geom friction (robot geoms have priority, so theirs is used)."""
+    friction_range: tuple[float, float] = (0.2, 1.25)
+    """Friction coefficient (Table II)."""
+    com_shift: bool = True
+    """Shift the base centre of mass in x, y."""
+    com_shift_range: tuple[float, float] = (-0.05, 0.05)
+    """CoM shift [m] (Table II)."""
+    motor_strength: bool = True
+    """Scale kp and kd per env and joint."""
+    motor_strength_range: tuple[float, float] = (0.9, 1.1)
+    """Motor strength factor (Table II)."""
+    actuation_delay: bool = True
+    """Delay new joint targets by a per-episode number of physics substeps."""
+    actuation_delay_range_s: tuple[float, float] = (0.0, 0.004)
+    """Delay range [s] (Table II: 0-4 ms), rounded to whole substeps of ``SimCfg.dt``."""
+    joint_friction: bool = False
+    """Joint dry friction (authors' extra)."""
+    joint_friction_range: tuple[float, float] = (0.0, 0.04)
+    """Joint friction loss [N m] (authors' extra)."""
+    push: bool = False
+    """Push robots by setting their planar base velocity (authors' extra)."""
+    push_interval_s: float = 15.0
+    """Seconds between pushes (authors' extra)."""
+    push_velocity: float = 1.0
+    """Push velocity range +-[m/s] (authors' extra)."""
+    init_joint_scale: tuple[float, float] = (0.5, 1.5)
+    """Initial joints = q^ x U(range) elementwise, clipped to limits (authors' init); (1, 1) disables."""
+    init_base_velocity: float = 0.5
+    """Initial base linear and angular velocity U(+-value) (authors' init); 0 disables."""
+    init_xy_range: float = 0.0
+    """Initial base x, y offset U(+-value) [m] (envs do not share a world, so 0 by default)."""
+    init_yaw_range: float = 0.0
+    """Initial yaw U(+-value) [rad] (authors: 0)."""
+
+
+@dataclass
+class RewardTerm:
+    """One reward term: ``weight * func(env, **params)`` per env, multiplied by the policy dt."""
+
+    func: Callable[..., torch.Tensor]
+    """Free function of the env returning a (num_envs,) tensor."""
+    weight: float
+    """Weight; 0 disables the term."""
+    params: dict[str, Any] = field(default_factory=dict)
+    """Extra keyword arguments for ``func``."""
+
+
+def term(func: Callable[..., torch.Tensor], weight: float, **params: Any) -> Any:
+    """Dataclass field holding a ``RewardTerm`` default (keeps ``RewardsCfg`` classes one line per term)."""
+    return field(default_factory=lambda: RewardTerm(func, weight, dict(params)))
+
+
+def reward_terms(rewards: Any) -> dict[str, RewardTerm]:
+    """The ``RewardTerm`` fields of a rewards config, by name, in declaration order."""
+    out: dict[str, RewardTerm] = {}
+    for f in dataclasses.fields(rewards):
+        value = getattr(rewards, f.name)
+        if isinstance(value, RewardTerm):
+            out[f.name] = value
+    return out
+
+
+@dataclass
+class EnvCfg:
+    """Everything that defines one task on one robot."""
+
+    task: str
+    """``jump`` or ``trot``."""
+    robot: str
+    """Robot name from ``omninet_robots.ROBOTS``."""
+    rewards: Any
+    """A rewards dataclass whose fields are ``RewardTerm`` (``omninet_gym.tasks``)."""
+    sim: SimCfg = field(default_factory=SimCfg)
+    terrain: TerrainCfg = field(default_factory=TerrainCfg)
+    commands: CommandsCfg = field(default_factory=CommandsCfg)
+    actions: ActionsCfg = field(default_factory=ActionsCfg)
+    observations: ObservationsCfg = field(default_factory=ObservationsCfg)
+    jump: JumpCfg = field(default_factory=JumpCfg)
+    terminations: TerminationsCfg = field(default_factory=TerminationsCfg)
+    randomization: DomainRandCfg = field(default_factory=DomainRandCfg)
+    backend: str = "cpu"
+    """Simulation backend: ``cpu`` (MuJoCo batch on native threads) or ``warp`` (MuJoCo Warp)."""

@@ -1,0 +1,347 @@
+"""The batched OmniNet env: wires robot, backend, commands, jump tracker, observations, rewards and resets.
+
+Isaac Lab / mjlab conventions: torch tensors of shape (num_envs, ...), ``step`` returns
+``(obs, reward, terminated, truncated, extras)`` and resets finished envs itself (the returned obs of a reset
+env is its first obs of the new episode). ``omninet_rl.adapter`` turns this into rsl-rl's ``VecEnv``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from omninet_robots import FOOT_NAMES, JOINT_NAMES, get_robot
+
+from . import terminations as T
+from .commands import COMMAND_NAMES, CommandManager
+from .config import EnvCfg
+from .jump import JumpTracker
+from .observations import ESTIMATE_LAYOUT, POLICY_LAYOUT, HeightScan, History, estimator_target, layout_slices, policy_obs
+from .randomization import DomainRandomizer
+from .rewards import RewardManager
+from .robot_state import RobotState
+from .sim import make_backend
+from .terrain import prepare_terrain
+
+OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_scan")
+"""Observation group names, in the order they appear in the TensorDict."""
+
+
+class OmniJumpEnv(gym.Env):
+    """N quadrupeds jumping (or trotting) to commands, stepped together."""
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
+
+    def __init__(self, cfg: EnvCfg, num_envs: int = 1, device: str | torch.device = "cpu", seed: int = 0):
+        if not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive int, got {num_envs!r}")
+        self.cfg = cfg
+        self.num_envs = num_envs
+        self.device = torch.device(device)
+        self.seed = int(seed)
+        self.robot = get_robot(cfg.robot)
+        self.gen = torch.Generator(device=self.device).manual_seed(self.seed)
+        self.step_dt = cfg.sim.dt * cfg.sim.decimation
+        self.max_episode_length = int(round(cfg.terminations.episode_length_s / self.step_dt))
+        self.max_episode_length_s = cfg.terminations.episode_length_s
+        self.num_actions = len(JOINT_NAMES)
+
+        model = self._load_model()
+        self.terrain = prepare_terrain(model, cfg.terrain, self.device)
+        self.backend = make_backend(cfg.backend, model, num_envs, self.device, cfg.sim.nthread)
+        self.model = model
+        idx = self.backend.index
+        self.joint_range = torch.as_tensor(idx.joint_range, dtype=torch.float32, device=self.device)
+        self.default_joint_pos = torch.tensor(self.robot.default_joint_pos, dtype=torch.float32, device=self.device)
+        home = torch.as_tensor(model.key_qpos[0], dtype=torch.float32, device=self.device)
+        self.default_qpos = home
+
+        self.randomizer = DomainRandomizer(cfg.randomization, self.backend, self.robot, num_envs, cfg.sim.dt, self.device, self.gen)
+        self.randomizer.apply_startup()
+        self.commands = CommandManager(cfg.commands, num_envs, self.step_dt, self.device, self.gen)
+        self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
+        self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device)
+        self.history = History(num_envs, cfg.observations.history_length, sum(n for _, n, _ in POLICY_LAYOUT), self.device)
+        self.height_scan = HeightScan(cfg.observations, self.robot.nominal_height, self.device)
+        self.pose_targets = self._pose_targets()
+
+        n, dev = num_envs, self.device
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
+        self.action = torch.zeros(n, 12, device=dev)
+        self.last_action = torch.zeros(n, 12, device=dev)
+        self.spawn_xy = torch.zeros(n, 2, device=dev)
+        self.feet_air_time = torch.zeros(n, 4, device=dev)
+        self.feet_air_time_at_contact = torch.zeros(n, 4, device=dev)
+        self.common_step_counter = 0
+        self.num_divergences = 0
+        """Physics blow-ups since construction (each reset only its env)."""
+        self.state = RobotState.from_sim(self.backend.state(), self.terrain)
+        self.prev_joint_vel = self.state.joint_vel
+        self._obs: TensorDict | None = None
+        self._reset_idx(torch.arange(n, device=dev))
+        self._obs = self._compute_observations()
+
+        # gymnasium spaces (per env)
+        self.single_action_space = gym.spaces.Box(-np.inf, np.inf, (12,), np.float32)
+        self.action_space = gym.spaces.Box(-np.inf, np.inf, (n, 12), np.float32)
+        self.observation_space = gym.spaces.Dict(
+            {k: gym.spaces.Box(-np.inf, np.inf, (n, v.shape[-1]), np.float32) for k, v in self._obs.items()}
+        )
+
+    # -- construction ------------------------------------------------------------------------------------
+    def _load_model(self) -> mujoco.MjModel:
+        c = self.cfg.sim
+        if c.decimation < 1 or c.dt <= 0:
+            raise ValueError(f"sim.dt must be > 0 and sim.decimation >= 1, got {c.dt}, {c.decimation}")
+        model = mujoco.MjModel.from_xml_path(str(self.robot.scene_path(self.cfg.terrain.type)))
+        cones = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+        if c.cone not in cones:
+            raise ValueError(f"unknown sim.cone {c.cone!r}; valid: {list(cones)}")
+        model.opt.timestep = c.dt
+        model.opt.cone = cones[c.cone]
+        model.opt.impratio = c.impratio
+        model.opt.iterations = c.iterations
+        model.opt.ls_iterations = c.ls_iterations
+        model.opt.tolerance = c.tolerance
+        return model
+
+    def _pose_targets(self) -> dict[str, torch.Tensor]:
+        """Target joint angles of the three joint-angle reward terms, computed once (IK of foot targets)."""
+        q0 = self.default_joint_pos
+        return {"aerial": q0.clone(), "prelanding": q0.clone(), "landing": q0.clone()}
+
+    # -- gymnasium / rsl-rl API ----------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[TensorDict, dict]:
+        """Reset every env (optionally reseeding); returns (obs, extras)."""
+        if seed is not None:
+            self.gen.manual_seed(int(seed))
+        self._reset_idx(torch.arange(self.num_envs, device=self.device))
+        self._obs = self._compute_observations()
+        return self._obs, {"log": {}}
+
+    def get_observations(self) -> TensorDict:
+        """The current observations (no stepping)."""
+        assert self._obs is not None
+        return self._obs
+
+    def step(self, action: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, torch.Tensor, dict]:
+        """Apply actions (N, 12) for one policy step; reset finished envs; return the 5-tuple."""
+        action = self._check_action(action)
+        c = self.cfg
+        self.last_action = self.action
+        self.action = action.clamp(-c.actions.clip, c.actions.clip)
+        targets = self.default_joint_pos + c.actions.scale * self.action
+        if c.actions.clip_to_joint_limits:
+            targets = torch.maximum(torch.minimum(targets, self.joint_range[:, 1]), self.joint_range[:, 0])
+        delay = self.randomizer.delay_substeps if self.randomizer.uses_delay else None
+        diverged = self.backend.step(targets, c.sim.decimation, delay)
+
+        self.prev_joint_vel = self.state.joint_vel
+        self.state = RobotState.from_sim(self.backend.state(), self.terrain)
+        if diverged.any():
+            self._scrub(diverged)
+        s = self.state
+        self.episode_length_buf += 1
+        self.common_step_counter += 1
+        self.commands.resample_due(self.episode_length_buf)
+        self.jump.update(
+            foot_force_z=s.foot_force[..., 2].abs(),
+            base_height=s.base_height,
+            base_vel_z=s.base_lin_vel_w[:, 2],
+            base_xy=s.base_pos[:, :2],
+            base_yaw=s.yaw,
+            height_cmd=self.commands.command[:, 3],
+            is_jump_cmd=self.commands.is_jump,
+        )
+        self._update_feet_air_time()
+
+        contact_term = T.body_contact(s, c.terminations)
+        roll_term = T.bad_roll(s, c.terminations)
+        terminated = contact_term | roll_term | diverged
+        time_out = self.episode_length_buf >= self.max_episode_length
+        out_of_bounds = ~self.terrain.inside(s.base_pos[:, :2]) & ~terminated
+        truncated = (time_out | out_of_bounds) & ~terminated
+
+        reward = self.reward_manager.compute(self)
+        reward = torch.where(diverged, torch.zeros_like(reward), reward)
+
+        log: dict[str, float] = {}
+        self._log_jumps(log)
+        done = terminated | truncated
+        reset_ids = done.nonzero().squeeze(-1)
+        if reset_ids.numel():
+            log.update(self.reward_manager.episode_log(reset_ids, self.max_episode_length_s))
+            jumps = self.jump.num_jumps[reset_ids].sum()
+            if jumps > 0:
+                log["Jump/episode_success_rate"] = float(self.jump.num_success[reset_ids].sum() / jumps)
+            log["Episode_Termination/body_contact"] = float(contact_term[reset_ids].sum())
+            log["Episode_Termination/bad_roll"] = float(roll_term[reset_ids].sum())
+            log["Episode_Termination/time_out"] = float(time_out[reset_ids].sum())
+            log["Episode_Termination/out_of_bounds"] = float(out_of_bounds[reset_ids].sum())
+            self._reset_idx(reset_ids)
+        n_div = int(diverged.sum())
+        self.num_divergences += n_div
+        log["Episode_Termination/sim_diverged"] = float(n_div)
+        self._push()
+        self._obs = self._compute_observations()
+        extras = {"time_outs": truncated, "log": log, "diverged": diverged}
+        return self._obs, reward, terminated, truncated, extras
+
+    def set_commands(self, command: Any, env_ids: torch.Tensor | None = None) -> None:
+        """Set [v_x, v_y, yaw_rate, height] for ``env_ids`` (all if None); see ``CommandManager.set``."""
+        self.commands.set(command, env_ids)
+        self._obs = self._compute_observations(push_history=False)
+
+    def close(self) -> None:
+        self.backend.close()
+
+    # -- internals -----------------------------------------------------------------------------------------
+    def _check_action(self, action: Any) -> torch.Tensor:
+        if not isinstance(action, torch.Tensor):
+            raise ValueError(f"actions must be a torch.Tensor of shape ({self.num_envs}, 12), got {type(action).__name__}")
+        if action.shape != (self.num_envs, 12):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 12), got {tuple(action.shape)}")
+        if not action.dtype.is_floating_point:
+            raise ValueError(f"actions must be a floating-point tensor, got {action.dtype}")
+        if action.device != self.device:
+            raise ValueError(f"actions are on {action.device}, the env is on {self.device}")
+        if not torch.isfinite(action).all():
+            bad = (~torch.isfinite(action).all(dim=1)).nonzero().squeeze(-1)[:5].tolist()
+            raise ValueError(f"actions contain NaN or Inf (envs {bad}...)")
+        return action.to(torch.float32)
+
+    def _scrub(self, diverged: torch.Tensor) -> None:
+        """Replace the garbage state of blown-up envs with finite values until their reset this step."""
+        for f in dataclasses.fields(self.state):
+            t = getattr(self.state, f.name)
+            mask = diverged.view(-1, *([1] * (t.dim() - 1)))
+            setattr(self.state, f.name, torch.where(mask, torch.zeros_like(t), torch.nan_to_num(t)))
+        self.state.base_quat[diverged, 0] = 1.0
+        self.state.projected_gravity[diverged, 2] = -1.0
+        self.state.base_height[diverged] = self.robot.nominal_height
+
+    def _update_feet_air_time(self) -> None:
+        contact = self.jump.contact_filt
+        first = (self.feet_air_time > 0) & contact
+        self.feet_air_time = self.feet_air_time + self.step_dt
+        self.feet_air_time_at_contact = torch.where(first, self.feet_air_time, torch.zeros_like(self.feet_air_time))
+        self.feet_air_time = torch.where(contact, torch.zeros_like(self.feet_air_time), self.feet_air_time)
+
+    def _log_jumps(self, log: dict[str, float]) -> None:
+        td = self.jump.touchdown & self.commands.is_jump
+        if td.any():
+            log["Jump/success_rate"] = float(self.jump.success[td].float().mean())
+            log["Jump/apex_error"] = float((self.jump.apex[td] - self.commands.command[td, 3]).abs().mean())
+            log["Jump/apex"] = float(self.jump.apex[td].mean())
+            log["Jump/aerial_time"] = float(self.jump.air_time[td].mean())
+
+    def _push(self) -> None:
+        r = self.cfg.randomization
+        if not r.push:
+            return
+        interval = max(1, round(r.push_interval_s / self.step_dt))
+        if self.common_step_counter % interval == 0:
+            ids = torch.arange(self.num_envs, device=self.device)
+            self.backend.set_base_velocity_xy(ids, self.randomizer.push_velocity(self.num_envs))
+
+    def _reset_idx(self, env_ids: torch.Tensor) -> None:
+        """Start new episodes in ``env_ids``: state, commands, delays, buffers."""
+        ground = self.terrain(torch.zeros(int(env_ids.numel()), 2, device=self.device))
+        qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, ground)
+        self.backend.reset(env_ids, qpos, qvel)
+        self.randomizer.resample_episode(env_ids)
+        self.commands.resample(env_ids)
+        self.jump.reset(env_ids)
+        self.episode_length_buf[env_ids] = 0
+        self.spawn_xy[env_ids] = qpos[:, :2]
+        self.action[env_ids] = 0.0
+        self.last_action[env_ids] = 0.0
+        self.feet_air_time[env_ids] = 0.0
+        self.feet_air_time_at_contact[env_ids] = 0.0
+        self._refresh_state(env_ids)
+        frame = self._policy_frame()
+        self.history.fill(env_ids, frame[env_ids])
+
+    def _refresh_state(self, env_ids: torch.Tensor) -> None:
+        """Re-read the simulator state of ``env_ids`` after a reset or a state write."""
+        fresh = RobotState.from_sim(self.backend.state(), self.terrain)
+        for f in dataclasses.fields(fresh):
+            old, new = getattr(self.state, f.name), getattr(fresh, f.name)
+            merged = old.clone()
+            merged[env_ids] = new[env_ids]
+            setattr(self.state, f.name, merged)
+        pj = self.prev_joint_vel.clone()
+        pj[env_ids] = self.state.joint_vel[env_ids]
+        self.prev_joint_vel = pj
+
+    def write_state(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> TensorDict:
+        """Put ``env_ids`` into a given physics state (qpos (n, 19), qvel (n, 18)) without starting a new episode;
+        returns the refreshed observations (scripted starts, tests, replays)."""
+        env_ids = torch.as_tensor(env_ids, device=self.device).long().reshape(-1)
+        qpos = torch.as_tensor(qpos, dtype=torch.float32, device=self.device).reshape(-1, self.model.nq)
+        qvel = torch.as_tensor(qvel, dtype=torch.float32, device=self.device).reshape(-1, self.model.nv)
+        if qpos.shape[0] != env_ids.numel() or qvel.shape[0] != env_ids.numel():
+            raise ValueError(f"need one qpos ({self.model.nq}) and qvel ({self.model.nv}) row per env id")
+        self.backend.reset(env_ids, qpos, qvel)
+        self._refresh_state(env_ids)
+        self._obs = self._compute_observations(push_history=False)
+        return self._obs
+
+    def _policy_frame(self) -> torch.Tensor:
+        return policy_obs(self.state, self.commands.command, self.action, self.default_joint_pos, self.cfg.observations)
+
+    def _compute_observations(self, push_history: bool = True) -> TensorDict:
+        frame = self._policy_frame()
+        if push_history:
+            history = self.history.push(frame)
+        else:
+            self.history.buf = torch.cat([self.history.buf[:, :-1], frame[:, None]], dim=1)
+            history = self.history.flat()
+        return TensorDict(
+            {
+                "policy": frame,
+                "history": history,
+                "estimator_target": estimator_target(self.state, self.spawn_xy),
+                "height_scan": self.height_scan(self.state, self.terrain),
+            },
+            batch_size=[self.num_envs],
+            device=self.device,
+        )
+
+    # -- deployment ----------------------------------------------------------------------------------------
+    def deployment_info(self) -> dict[str, Any]:
+        """Everything a deployed policy needs to build its inputs and use its outputs (written by export)."""
+        o = self.cfg.observations
+        policy_layout = []
+        for name, size, scale in POLICY_LAYOUT:
+            start, stop = layout_slices(POLICY_LAYOUT)[name]
+            policy_layout.append({"name": name, "start": start, "stop": stop, "scale": getattr(o, scale) if scale else 1.0})
+        est = [{"name": n, "start": a, "stop": b} for n, (a, b) in layout_slices(ESTIMATE_LAYOUT).items()]
+        return {
+            "robot": self.robot.name,
+            "task": self.cfg.task,
+            "joint_names": list(JOINT_NAMES),
+            "foot_names": list(FOOT_NAMES),
+            "default_joint_pos": list(self.robot.default_joint_pos),
+            "kp": self.robot.kp,
+            "kd": self.robot.kd,
+            "action_scale": self.cfg.actions.scale,
+            "action_clip": self.cfg.actions.clip,
+            "joint_limits": self.joint_range.tolist(),
+            "control_dt": self.step_dt,
+            "sim_dt": self.cfg.sim.dt,
+            "policy_obs_layout": policy_layout,
+            "policy_obs_dim": sum(n for _, n, _ in POLICY_LAYOUT),
+            "history_length": o.history_length,
+            "history_order": "oldest first, current frame last",
+            "estimate_layout": est,
+            "command_names": list(COMMAND_NAMES),
+            "command_ranges": self.commands.ranges().tolist(),
+            "jump_min_height": self.cfg.commands.jump_min_height,
+        }

@@ -1,0 +1,125 @@
+"""Domain randomisation (paper Table II) and initial-state noise, each switchable in ``DomainRandCfg``.
+
+Model parameters are drawn once per env at start-up ("randomized at the initialization stage", paper
+III-A) and written as per-env model fields of the backend; the actuation delay is drawn per episode.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from omninet_robots import RobotSpec
+
+from .config import DomainRandCfg
+from .sim import SimBackend
+
+
+class DomainRandomizer:
+    """Draws and applies the randomisations of one env batch."""
+
+    def __init__(
+        self,
+        cfg: DomainRandCfg,
+        backend: SimBackend,
+        robot: RobotSpec,
+        num_envs: int,
+        sim_dt: float,
+        device: torch.device,
+        generator: torch.Generator,
+    ):
+        self.cfg = cfg
+        self.backend = backend
+        self.robot = robot
+        self.num_envs = num_envs
+        self.sim_dt = sim_dt
+        self.device = device
+        self.gen = generator
+        self.delay_substeps = torch.zeros(num_envs, dtype=torch.long, device=device)
+        """Per-env actuation delay in physics substeps, redrawn at every reset."""
+        self.motor_strength = torch.ones(num_envs, 12, device=device)
+        """Per-env, per-joint kp/kd factor."""
+        self.friction = torch.ones(num_envs, device=device)
+        self.payload = torch.zeros(num_envs, device=device)
+        self.com_shift = torch.zeros(num_envs, 2, device=device)
+
+    def _u(self, shape: tuple[int, ...], lo: float, hi: float) -> torch.Tensor:
+        return lo + (hi - lo) * torch.rand(shape, device=self.device, generator=self.gen)
+
+    @property
+    def uses_delay(self) -> bool:
+        return self.cfg.actuation_delay and self.cfg.actuation_delay_range_s[1] >= 0.5 * self.sim_dt
+
+    def apply_startup(self) -> None:
+        """Draw the per-env model parameters and write them into the backend's models."""
+        c, b, n = self.cfg, self.backend, self.num_envs
+        idx = b.index
+        base = idx.base_body_id
+        changed = False
+        if c.payload:
+            self.payload = self._u((n,), *c.payload_range)
+            mass = b.model_field("body_mass")
+            inertia = b.model_field("body_inertia")
+            m0 = float(b.model.body_mass[base])
+            new_mass = (m0 + self.payload.cpu().double().numpy()).clip(0.5, None)
+            mass[:, base] = new_mass
+            inertia[:, base] = b.model.body_inertia[base][None, :] * (new_mass / m0)[:, None]
+            changed = True
+        if c.com_shift:
+            self.com_shift = self._u((n, 2), *c.com_shift_range)
+            ipos = b.model_field("body_ipos")
+            ipos[:, base, :2] = b.model.body_ipos[base, :2][None, :] + self.com_shift.cpu().double().numpy()
+            changed = True
+        if c.friction:
+            self.friction = self._u((n,), *c.friction_range)
+            fr = b.model_field("geom_friction")
+            fr[:, idx.robot_geom_ids, 0] = self.friction.cpu().double().numpy()[:, None]
+        if c.motor_strength:
+            self.motor_strength = self._u((n, 12), *c.motor_strength_range)
+            f = self.motor_strength.cpu().double().numpy()
+            gain = b.model_field("actuator_gainprm")
+            bias = b.model_field("actuator_biasprm")
+            gain[:, :, 0] = self.robot.kp * f
+            bias[:, :, 1] = -self.robot.kp * f
+            bias[:, :, 2] = -self.robot.kd * f
+        if c.joint_friction:
+            loss = b.model_field("dof_frictionloss")
+            loss[:, 6:] = self._u((n, 1), *c.joint_friction_range).cpu().double().numpy()
+        if changed:
+            b.commit_model_fields()
+
+    def resample_episode(self, env_ids: torch.Tensor) -> None:
+        """Per-episode draws (actuation delay) for ``env_ids``."""
+        if not self.uses_delay or env_ids.numel() == 0:
+            return
+        lo, hi = self.cfg.actuation_delay_range_s
+        delay_s = self._u((int(env_ids.numel()),), lo, hi)
+        self.delay_substeps[env_ids] = torch.round(delay_s / self.sim_dt).long()
+
+    def initial_state(
+        self, env_ids: torch.Tensor, default_qpos: torch.Tensor, joint_range: torch.Tensor, ground_z: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Initial (qpos, qvel) of ``env_ids``: the home pose with the configured noise; ``ground_z`` (n,) is the
+        terrain height under the spawn point."""
+        c, n = self.cfg, int(env_ids.numel())
+        qpos = default_qpos.expand(n, -1).clone()
+        qpos[:, 2] += ground_z
+        lo, hi = c.init_joint_scale
+        if (lo, hi) != (1.0, 1.0):
+            qpos[:, 7:] = qpos[:, 7:] * self._u((n, 12), lo, hi)
+            qpos[:, 7:] = torch.maximum(torch.minimum(qpos[:, 7:], joint_range[:, 1]), joint_range[:, 0])
+        if c.init_xy_range > 0:
+            qpos[:, :2] += self._u((n, 2), -c.init_xy_range, c.init_xy_range)
+        if c.init_yaw_range > 0:
+            half = 0.5 * self._u((n,), -c.init_yaw_range, c.init_yaw_range)
+            qpos[:, 3] = torch.cos(half)
+            qpos[:, 4:6] = 0.0
+            qpos[:, 6] = torch.sin(half)
+        qvel = torch.zeros(n, 18, device=self.device)
+        if c.init_base_velocity > 0:
+            qvel[:, :6] = self._u((n, 6), -c.init_base_velocity, c.init_base_velocity)
+        return qpos, qvel
+
+    def push_velocity(self, n: int) -> torch.Tensor:
+        """Planar push velocities (n, 2)."""
+        v = self.cfg.push_velocity
+        return self._u((n, 2), -v, v)

@@ -1,0 +1,81 @@
+"""Gymnasium registration of the omninet tasks and the factory ``gym.make`` calls."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import gymnasium as gym
+
+from omninet_robots import ROBOTS
+
+from .config import EnvCfg
+from .env import OmniJumpEnv
+from .tasks import TASKS, make_cfg
+
+TASK_IDS: dict[str, tuple[str, str, bool]] = {
+    "OmniJump-Go2-v0": ("jump", "go2", False),
+    "OmniJump-Aliengo-v0": ("jump", "aliengo", False),
+    "OmniTrot-Go2-v0": ("trot", "go2", False),
+    "OmniTrot-Aliengo-v0": ("trot", "aliengo", False),
+    "OmniJump-Go2-Play-v0": ("jump", "go2", True),
+    "OmniJump-Aliengo-Play-v0": ("jump", "aliengo", True),
+    "OmniTrot-Go2-Play-v0": ("trot", "go2", True),
+    "OmniTrot-Aliengo-Play-v0": ("trot", "aliengo", True),
+}
+"""Registered ids -> (task, robot, play variant)."""
+
+_MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards")
+
+
+def task_id(task: str, robot: str, play: bool = False) -> str:
+    """The registered id of ``task`` on ``robot``, e.g. ``task_id("jump", "go2") == "OmniJump-Go2-v0"``."""
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; valid tasks: {list(TASKS)}")
+    if robot not in ROBOTS:
+        raise ValueError(f"unknown robot {robot!r}; valid robots: {sorted(ROBOTS)}")
+    for k, v in TASK_IDS.items():
+        if v == (task, robot, play):
+            return k
+    raise ValueError(f"no registered id for task={task!r} robot={robot!r} play={play}")
+
+
+def make_env(
+    task: str,
+    robot: str,
+    play: bool = False,
+    num_envs: int = 1,
+    device: str = "cpu",
+    seed: int = 0,
+    cfg: EnvCfg | None = None,
+    backend: str | None = None,
+    terrain: str | None = None,
+    rewards: str | None = None,
+    **unknown: Any,
+) -> OmniJumpEnv:
+    """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain`` and ``rewards`` override parts."""
+    if unknown:
+        raise TypeError(f"unknown arguments {sorted(unknown)}; valid: {list(_MAKE_KWARGS)}")
+    if cfg is None:
+        cfg = make_cfg(task, robot, rewards=rewards, play=play)
+    elif rewards is not None:
+        raise ValueError("pass either cfg or rewards, not both")
+    if backend is not None:
+        cfg = dataclasses.replace(cfg, backend=backend)
+    if terrain is not None:
+        cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, type=terrain))
+    return OmniJumpEnv(cfg, num_envs=num_envs, device=device, seed=seed)
+
+
+def register_all() -> None:
+    """Register every id of ``TASK_IDS`` with gymnasium (idempotent)."""
+    for env_id, (task, robot, play) in TASK_IDS.items():
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point="omninet_gym.registry:make_env",
+            kwargs={"task": task, "robot": robot, "play": play},
+            disable_env_checker=True,
+            order_enforce=False,
+        )

@@ -1,0 +1,146 @@
+"""Reward terms (paper Table I and the trot task's extras) as free functions, and the manager that sums them.
+
+Each term returns an unweighted (num_envs,) tensor; weights live in the task's rewards config
+(``omninet_gym.tasks``), so Table I reads 1:1 off ``JumpRewardsCfg``. The manager multiplies each weighted
+term by the policy dt (legged_gym convention, omni_jump_facts §1 notes) and keeps per-episode sums.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import torch
+
+from .config import RewardTerm, reward_terms
+from .jump import Phase
+from .math_utils import quat_rotate_inverse, yaw_quat
+
+if TYPE_CHECKING:
+    from .env import OmniJumpEnv
+
+
+# -- task ---------------------------------------------------------------------------------------------
+def height_tracking(env: OmniJumpEnv, coef: float = 20.0, signal: str = "apex") -> torch.Tensor:
+    """e^{-coef (z* - z)^2} for jump commands; z = the current flight's apex (``signal="apex"``, authors' code) or
+    the instantaneous base height (``"instant"``, the paper's literal formula)."""
+    z = env.jump.apex if signal == "apex" else env.state.base_height
+    r = torch.exp(-coef * (env.commands.command[:, 3] - z) ** 2)
+    return r * env.commands.is_jump
+
+
+def successful_jump(env: OmniJumpEnv) -> torch.Tensor:
+    """n_jump (eq. 5): 1 on the touch-down step of a jump whose apex is within +-0.04 m of the command."""
+    return env.jump.success.float()
+
+
+def lin_vel_tracking(env: OmniJumpEnv, coef: float = 4.0) -> torch.Tensor:
+    """e^{-coef ||v*_xy - v_xy||^2} with v in the heading (yaw) frame."""
+    v = quat_rotate_inverse(yaw_quat(env.state.yaw), env.state.base_lin_vel_w)[:, :2]
+    return torch.exp(-coef * ((env.commands.command[:, :2] - v) ** 2).sum(dim=1))
+
+
+def ang_vel_tracking(env: OmniJumpEnv, coef: float = 4.0) -> torch.Tensor:
+    """e^{-coef (w*_yaw - w_yaw)^2} with the body-frame yaw rate."""
+    return torch.exp(-coef * (env.commands.command[:, 2] - env.state.base_ang_vel_b[:, 2]) ** 2)
+
+
+# -- pose ---------------------------------------------------------------------------------------------
+def orientation(env: OmniJumpEnv) -> torch.Tensor:
+    """||g_xy||^2: tilt of the base (projected gravity off vertical)."""
+    return (env.state.projected_gravity[:, :2] ** 2).sum(dim=1)
+
+
+def _joint_target_l1(env: OmniJumpEnv, target: str, phases: tuple[Phase, ...]) -> torch.Tensor:
+    err = (env.state.joint_pos - env.pose_targets[target]).abs().sum(dim=1)
+    return err * env.jump.phase_mask(*phases)
+
+
+def joint_angle_aerial(env: OmniJumpEnv) -> torch.Tensor:
+    """sum_j |q_j - q^air_j| while airborne and rising (tucked legs from the IK of the aerial foot targets)."""
+    return _joint_target_l1(env, "aerial", (Phase.FLIGHT_ASCENDING,))
+
+
+def joint_angle_prelanding(env: OmniJumpEnv) -> torch.Tensor:
+    """sum_j |q_j - q^pre_j| while airborne and falling (legs extended for touch-down)."""
+    return _joint_target_l1(env, "prelanding", (Phase.FLIGHT_DESCENDING,))
+
+
+def joint_angle_landing(env: OmniJumpEnv) -> torch.Tensor:
+    """sum_j |q_j - q^ground_j| whenever a foot is on the ground (stance, take-off, landing)."""
+    return _joint_target_l1(env, "landing", (Phase.STANCE, Phase.TAKEOFF, Phase.LANDING))
+
+
+# -- safety and smoothness -----------------------------------------------------------------------------
+def collisions(env: OmniJumpEnv, threshold: float = 0.1) -> torch.Tensor:
+    """n_collision: hips, thighs and calves touching the ground (the trunk terminates instead)."""
+    return (env.state.body_contact_force[:, 1:] > threshold).float().sum(dim=1)
+
+
+def joint_torque(env: OmniJumpEnv) -> torch.Tensor:
+    """||tau||^2 of the applied actuator torques."""
+    return (env.state.joint_torque**2).sum(dim=1)
+
+
+def action_rate(env: OmniJumpEnv) -> torch.Tensor:
+    """||a_t - a_{t-1}||^2."""
+    return ((env.action - env.last_action) ** 2).sum(dim=1)
+
+
+def joint_acc(env: OmniJumpEnv) -> torch.Tensor:
+    """||qddot||^2 by finite difference of joint velocities over one policy step."""
+    return (((env.state.joint_vel - env.prev_joint_vel) / env.step_dt) ** 2).sum(dim=1)
+
+
+# -- gait (trot task) ----------------------------------------------------------------------------------
+def feet_air_time(env: OmniJumpEnv, threshold: float = 0.5) -> torch.Tensor:
+    """sum_f (t_air,f - threshold) on each foot's first contact, only while a planar velocity is commanded."""
+    first_contact = env.feet_air_time_at_contact > 0
+    r = ((env.feet_air_time_at_contact - threshold) * first_contact).sum(dim=1)
+    return r * (env.commands.command[:, :2].norm(dim=1) > 0.1)
+
+
+def stand_still(env: OmniJumpEnv) -> torch.Tensor:
+    """sum_j |q_j - q^_j| when no motion is commanded."""
+    idle = (env.commands.command[:, :3].abs().sum(dim=1) < 0.1).float()
+    return (env.state.joint_pos - env.default_joint_pos).abs().sum(dim=1) * idle
+
+
+def base_height(env: OmniJumpEnv, target: float = 0.32) -> torch.Tensor:
+    """(z - target)^2: keep the trot's base height."""
+    return (env.state.base_height - target) ** 2
+
+
+def lin_vel_z(env: OmniJumpEnv) -> torch.Tensor:
+    """v_z^2 in the body frame: no bouncing while trotting."""
+    return env.state.base_lin_vel_b[:, 2] ** 2
+
+
+# -- manager ------------------------------------------------------------------------------------------
+class RewardManager:
+    """Evaluates the weighted terms of a rewards config and keeps per-episode sums per term."""
+
+    def __init__(self, rewards_cfg: object, num_envs: int, step_dt: float, device: torch.device):
+        self.terms: dict[str, RewardTerm] = {k: t for k, t in reward_terms(rewards_cfg).items() if t.weight != 0.0}
+        self.step_dt = step_dt
+        self.episode_sums = {k: torch.zeros(num_envs, device=device) for k in self.terms}
+        self.last_terms: dict[str, torch.Tensor] = {}
+
+    def compute(self, env: OmniJumpEnv) -> torch.Tensor:
+        """Total reward (N,), sum of weight * term * dt; non-finite terms count as 0."""
+        total = torch.zeros(env.num_envs, device=env.device)
+        for name, t in self.terms.items():
+            value = torch.nan_to_num(t.func(env, **t.params), nan=0.0, posinf=0.0, neginf=0.0)
+            value = value * (t.weight * self.step_dt)
+            self.last_terms[name] = value
+            self.episode_sums[name] += value
+            total += value
+        return total
+
+    def episode_log(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, float]:
+        """Mean episode sum per term over ``env_ids`` divided by the episode length (Isaac Lab style); resets
+        those sums."""
+        out = {}
+        for name, s in self.episode_sums.items():
+            out[f"Episode_Reward/{name}"] = float(s[env_ids].mean()) / episode_length_s
+            s[env_ids] = 0.0
+        return out

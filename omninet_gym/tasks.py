@@ -1,0 +1,124 @@
+"""Task presets: the paper's jump task (Table I), the authors' released weights, and the trot task.
+
+``make_cfg(task, robot)`` is what ``gym.make`` uses; the registered ids are in ``omninet_gym/__init__.py``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from omninet_robots import get_robot
+
+from . import rewards as R
+from .config import CommandsCfg, EnvCfg, RewardTerm, TerminationsCfg, term
+
+TASKS: tuple[str, ...] = ("jump", "trot")
+"""Task names."""
+
+
+@dataclass
+class JumpRewardsCfg:
+    """Paper Table I, term for term (weights before the dt = 0.02 scaling)."""
+
+    height_tracking: RewardTerm = term(R.height_tracking, 1.0)
+    """Task: e^{-20(z*-z)^2} (z = flight apex, omni_jump_facts §9 #2)."""
+    successful_jump: RewardTerm = term(R.successful_jump, 20.0)
+    """Task: n_jump, the +-0.04 m success rule (eq. 5)."""
+    lin_vel_tracking: RewardTerm = term(R.lin_vel_tracking, 1.5)
+    """Task: e^{-4||v*_xy - v_xy||^2}."""
+    ang_vel_tracking: RewardTerm = term(R.ang_vel_tracking, 0.6)
+    """Task: e^{-4(w*_yaw - w_yaw)^2}."""
+    orientation: RewardTerm = term(R.orientation, -0.8)
+    """Pose: ||g_xy||^2."""
+    joint_angle_aerial: RewardTerm = term(R.joint_angle_aerial, -0.4)
+    """Pose: sum |q - q^air| (flight, rising)."""
+    joint_angle_prelanding: RewardTerm = term(R.joint_angle_prelanding, -0.6)
+    """Pose: sum |q - q^pre| (flight, falling)."""
+    joint_angle_landing: RewardTerm = term(R.joint_angle_landing, -0.12)
+    """Pose: sum |q - q^ground| (on the ground)."""
+    collisions: RewardTerm = term(R.collisions, -1.0)
+    """Safety: hip/thigh/calf ground contacts."""
+    joint_torque: RewardTerm = term(R.joint_torque, -1e-5)
+    """Smoothness: ||tau||^2."""
+    action_rate: RewardTerm = term(R.action_rate, -0.01)
+    """Smoothness: ||a_t - a_{t-1}||^2."""
+    joint_acc: RewardTerm = term(R.joint_acc, -2.5e-7)
+    """Smoothness: ||qddot||^2."""
+
+
+@dataclass
+class AuthorsJumpRewardsCfg(JumpRewardsCfg):
+    """The weights of the authors' released Go2 config (omni_jump_facts §4.1), for comparison runs."""
+
+    height_tracking: RewardTerm = term(R.height_tracking, 2.0)
+    successful_jump: RewardTerm = term(R.successful_jump, 40.0)
+    lin_vel_tracking: RewardTerm = term(R.lin_vel_tracking, 1.0)
+    ang_vel_tracking: RewardTerm = term(R.ang_vel_tracking, 0.5)
+    orientation: RewardTerm = term(R.orientation, -0.4)
+    joint_angle_aerial: RewardTerm = term(R.joint_angle_aerial, 0.0)
+    """Not in the release."""
+    joint_angle_prelanding: RewardTerm = term(R.joint_angle_prelanding, 0.0)
+    """Not in the release."""
+    joint_angle_landing: RewardTerm = term(R.joint_angle_landing, -0.02)
+    """The six always-on *_motion terms: -0.02 per joint L1 to q^ (applied here on the ground)."""
+    joint_torque: RewardTerm = term(R.joint_torque, -1e-6)
+    action_rate: RewardTerm = term(R.action_rate, -0.001)
+    feet_air_time: RewardTerm = term(R.feet_air_time, 1.0)
+    """Authors' extra: pays feet air time > 0.5 s when a velocity is commanded."""
+    stand_still: RewardTerm = term(R.stand_still, -0.1)
+    """Authors' extra: joint L1 to q^ when no motion is commanded."""
+
+
+@dataclass
+class TrotRewardsCfg:
+    """Trot task (paper III-D): Table I without the jump and height terms, plus the gait terms a trot needs."""
+
+    lin_vel_tracking: RewardTerm = term(R.lin_vel_tracking, 2.0)
+    """Authors' walking value (config comment: "2 just for walking")."""
+    ang_vel_tracking: RewardTerm = term(R.ang_vel_tracking, 1.0)
+    """Authors' walking value."""
+    orientation: RewardTerm = term(R.orientation, -0.8)
+    joint_angle_landing: RewardTerm = term(R.joint_angle_landing, -0.12)
+    """Stay near the nominal pose while on the ground."""
+    collisions: RewardTerm = term(R.collisions, -1.0)
+    joint_torque: RewardTerm = term(R.joint_torque, -1e-5)
+    action_rate: RewardTerm = term(R.action_rate, -0.01)
+    joint_acc: RewardTerm = term(R.joint_acc, -2.5e-7)
+    feet_air_time: RewardTerm = term(R.feet_air_time, 1.0)
+    """Rewards swing phases longer than the threshold (0.25 s for a trot, set in make_cfg)."""
+    base_height: RewardTerm = term(R.base_height, -10.0, target=0.32)
+    """Hold the trot height (stand/trot command 0.32 m)."""
+    lin_vel_z: RewardTerm = term(R.lin_vel_z, -2.0)
+    """No bouncing."""
+    stand_still: RewardTerm = term(R.stand_still, -0.1)
+
+
+REWARD_PRESETS: dict[str, type] = {"paper": JumpRewardsCfg, "authors": AuthorsJumpRewardsCfg, "trot": TrotRewardsCfg}
+"""Rewards configs by name."""
+
+
+def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None, play: bool = False) -> EnvCfg:
+    """The env config of ``task`` on ``robot`` (``rewards`` picks a preset of ``REWARD_PRESETS``; ``play``: a
+    single-env-friendly variant with long episodes and no randomisation)."""
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; valid tasks: {list(TASKS)}")
+    get_robot(robot)  # validates the name
+    preset = rewards or ("paper" if task == "jump" else "trot")
+    if preset not in REWARD_PRESETS:
+        raise ValueError(f"unknown rewards preset {preset!r}; valid: {list(REWARD_PRESETS)}")
+    cfg = EnvCfg(task=task, robot=robot, rewards=REWARD_PRESETS[preset]())
+    if task == "trot":
+        cfg.commands = CommandsCfg(stand_probability=1.0, min_speed=0.1)
+        cfg.rewards.feet_air_time.params["threshold"] = 0.25
+    if play:
+        cfg.terminations = dataclasses.replace(cfg.terminations, episode_length_s=3600.0)
+        r = cfg.randomization
+        for f in ("payload", "friction", "com_shift", "motor_strength", "actuation_delay", "joint_friction", "push"):
+            setattr(r, f, False)
+        r.init_joint_scale, r.init_base_velocity = (1.0, 1.0), 0.0
+        cfg.commands.resampling_time_s = 1e9
+    return cfg
+
+
+__all__ = ["REWARD_PRESETS", "TASKS", "AuthorsJumpRewardsCfg", "JumpRewardsCfg", "TerminationsCfg", "TrotRewardsCfg", "make_cfg"]
