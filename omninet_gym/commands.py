@@ -15,7 +15,9 @@ COMMAND_NAMES: tuple[str, ...] = ("lin_vel_x", "lin_vel_y", "yaw_rate", "height"
 class CommandManager:
     """Holds the (N, 4) command tensor [v_x, v_y, yaw_rate, height] of all envs."""
 
-    def __init__(self, cfg: CommandsCfg, num_envs: int, step_dt: float, device: torch.device, generator: torch.Generator):
+    def __init__(
+        self, cfg: CommandsCfg, num_envs: int, step_dt: float, device: torch.device, generator: torch.Generator
+    ):
         self.cfg = cfg
         self.num_envs = num_envs
         self.device = device

@@ -239,5 +239,7 @@ class EnvCfg:
     jump: JumpCfg = field(default_factory=JumpCfg)
     terminations: TerminationsCfg = field(default_factory=TerminationsCfg)
     randomization: DomainRandCfg = field(default_factory=DomainRandCfg)
+    pose_targets: Any = None
+    """``omninet_gym.kinematics.IKTargetsCfg`` of the three joint-angle terms; None: the robot's defaults."""
     backend: str = "cpu"
     """Simulation backend: ``cpu`` (MuJoCo batch on native threads) or ``warp`` (MuJoCo Warp)."""

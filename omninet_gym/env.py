@@ -14,15 +14,23 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
-from tensordict import TensorDict
-
 from omninet_robots import FOOT_NAMES, JOINT_NAMES, get_robot
+from tensordict import TensorDict
 
 from . import terminations as T
 from .commands import COMMAND_NAMES, CommandManager
 from .config import EnvCfg
 from .jump import JumpTracker
-from .observations import ESTIMATE_LAYOUT, POLICY_LAYOUT, HeightScan, History, estimator_target, layout_slices, policy_obs
+from .kinematics import IKTargetsCfg, phase_pose_targets
+from .observations import (
+    ESTIMATE_LAYOUT,
+    POLICY_LAYOUT,
+    HeightScan,
+    History,
+    estimator_target,
+    layout_slices,
+    policy_obs,
+)
 from .randomization import DomainRandomizer
 from .rewards import RewardManager
 from .robot_state import RobotState
@@ -48,7 +56,7 @@ class OmniJumpEnv(gym.Env):
         self.robot = get_robot(cfg.robot)
         self.gen = torch.Generator(device=self.device).manual_seed(self.seed)
         self.step_dt = cfg.sim.dt * cfg.sim.decimation
-        self.max_episode_length = int(round(cfg.terminations.episode_length_s / self.step_dt))
+        self.max_episode_length = round(cfg.terminations.episode_length_s / self.step_dt)
         self.max_episode_length_s = cfg.terminations.episode_length_s
         self.num_actions = len(JOINT_NAMES)
 
@@ -62,12 +70,16 @@ class OmniJumpEnv(gym.Env):
         home = torch.as_tensor(model.key_qpos[0], dtype=torch.float32, device=self.device)
         self.default_qpos = home
 
-        self.randomizer = DomainRandomizer(cfg.randomization, self.backend, self.robot, num_envs, cfg.sim.dt, self.device, self.gen)
+        self.randomizer = DomainRandomizer(
+            cfg.randomization, self.backend, self.robot, num_envs, cfg.sim.dt, self.device, self.gen
+        )
         self.randomizer.apply_startup()
         self.commands = CommandManager(cfg.commands, num_envs, self.step_dt, self.device, self.gen)
         self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
         self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device)
-        self.history = History(num_envs, cfg.observations.history_length, sum(n for _, n, _ in POLICY_LAYOUT), self.device)
+        self.history = History(
+            num_envs, cfg.observations.history_length, sum(n for _, n, _ in POLICY_LAYOUT), self.device
+        )
         self.height_scan = HeightScan(cfg.observations, self.robot.nominal_height, self.device)
         self.pose_targets = self._pose_targets()
 
@@ -112,9 +124,12 @@ class OmniJumpEnv(gym.Env):
         return model
 
     def _pose_targets(self) -> dict[str, torch.Tensor]:
-        """Target joint angles of the three joint-angle reward terms, computed once (IK of foot targets)."""
-        q0 = self.default_joint_pos
-        return {"aerial": q0.clone(), "prelanding": q0.clone(), "landing": q0.clone()}
+        """Target joint angles of the three joint-angle reward terms, computed once at start-up by the closed-form
+        IK of the configured body-frame foot positions (paper eq. 6, ``omninet_gym.kinematics``)."""
+        cfg = self.cfg.pose_targets or IKTargetsCfg.for_robot(self.robot.name)
+        q = phase_pose_targets(self.robot, cfg)
+        t = lambda v: torch.tensor(v, dtype=torch.float32, device=self.device)  # noqa: E731
+        return {"aerial": t(q["aerial"]), "prelanding": t(q["pre_landing"]), "landing": t(q["landing"])}
 
     # -- gymnasium / rsl-rl API ----------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[TensorDict, dict]:
@@ -204,7 +219,9 @@ class OmniJumpEnv(gym.Env):
     # -- internals -----------------------------------------------------------------------------------------
     def _check_action(self, action: Any) -> torch.Tensor:
         if not isinstance(action, torch.Tensor):
-            raise ValueError(f"actions must be a torch.Tensor of shape ({self.num_envs}, 12), got {type(action).__name__}")
+            raise ValueError(
+                f"actions must be a torch.Tensor of shape ({self.num_envs}, 12), got {type(action).__name__}"
+            )
         if action.shape != (self.num_envs, 12):
             raise ValueError(f"actions must have shape ({self.num_envs}, 12), got {tuple(action.shape)}")
         if not action.dtype.is_floating_point:
@@ -319,9 +336,11 @@ class OmniJumpEnv(gym.Env):
         """Everything a deployed policy needs to build its inputs and use its outputs (written by export)."""
         o = self.cfg.observations
         policy_layout = []
-        for name, size, scale in POLICY_LAYOUT:
+        for name, _size, scale in POLICY_LAYOUT:
             start, stop = layout_slices(POLICY_LAYOUT)[name]
-            policy_layout.append({"name": name, "start": start, "stop": stop, "scale": getattr(o, scale) if scale else 1.0})
+            policy_layout.append(
+                {"name": name, "start": start, "stop": stop, "scale": getattr(o, scale) if scale else 1.0}
+            )
         est = [{"name": n, "start": a, "stop": b} for n, (a, b) in layout_slices(ESTIMATE_LAYOUT).items()]
         return {
             "robot": self.robot.name,

@@ -84,7 +84,15 @@ class JumpTracker:
 
     def reset(self, env_ids: torch.Tensor) -> None:
         """Forget all jump state of ``env_ids`` (episode start)."""
-        for t in (self.contact, self.contact_filt, self.settled, self.in_flight, self.mid_air, self.touchdown, self.success):
+        for t in (
+            self.contact,
+            self.contact_filt,
+            self.settled,
+            self.in_flight,
+            self.mid_air,
+            self.touchdown,
+            self.success,
+        ):
             t[env_ids] = False
         self.apex[env_ids] = self.nominal_height
         self.last_apex[env_ids] = self.nominal_height

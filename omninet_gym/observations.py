@@ -9,7 +9,7 @@ from __future__ import annotations
 import torch
 
 from .config import ObservationsCfg
-from .math_utils import yaw_quat, quat_rotate
+from .math_utils import quat_rotate, yaw_quat
 from .robot_state import RobotState
 from .terrain import TerrainHeights
 
@@ -72,9 +72,7 @@ def policy_obs(
 
 def estimator_target(s: RobotState, spawn_xy: torch.Tensor) -> torch.Tensor:
     """Ground truth (N, 10): base height, base (x, y) relative to the spawn point, 4 foot heights, body velocity."""
-    return torch.cat(
-        [s.base_height[:, None], s.base_pos[:, :2] - spawn_xy, s.foot_height, s.base_lin_vel_b], dim=-1
-    )
+    return torch.cat([s.base_height[:, None], s.base_pos[:, :2] - spawn_xy, s.foot_height, s.base_lin_vel_b], dim=-1)
 
 
 class History:

@@ -7,7 +7,6 @@ III-A) and written as per-env model fields of the backend; the actuation delay i
 from __future__ import annotations
 
 import torch
-
 from omninet_robots import RobotSpec
 
 from .config import DomainRandCfg

@@ -6,7 +6,6 @@ import dataclasses
 from typing import Any
 
 import gymnasium as gym
-
 from omninet_robots import ROBOTS
 
 from .config import EnvCfg

@@ -121,4 +121,12 @@ def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None,
     return cfg
 
 
-__all__ = ["REWARD_PRESETS", "TASKS", "AuthorsJumpRewardsCfg", "JumpRewardsCfg", "TerminationsCfg", "TrotRewardsCfg", "make_cfg"]
+__all__ = [
+    "REWARD_PRESETS",
+    "TASKS",
+    "AuthorsJumpRewardsCfg",
+    "JumpRewardsCfg",
+    "TerminationsCfg",
+    "TrotRewardsCfg",
+    "make_cfg",
+]

@@ -8,7 +8,12 @@ from .config import TerminationsCfg
 from .robot_state import RobotState
 
 # columns of RobotState.body_contact_force by body group
-BODY_GROUP_COLUMNS: dict[str, slice] = {"trunk": slice(0, 1), "hip": slice(1, 5), "thigh": slice(5, 9), "calf": slice(9, 13)}
+BODY_GROUP_COLUMNS: dict[str, slice] = {
+    "trunk": slice(0, 1),
+    "hip": slice(1, 5),
+    "thigh": slice(5, 9),
+    "calf": slice(9, 13),
+}
 
 
 def body_contact(s: RobotState, cfg: TerminationsCfg) -> torch.Tensor:

@@ -43,7 +43,7 @@ class Inertial:
     ixz: float
     iyz: float
 
-    def mirrored(self, rule: str) -> "Inertial":
+    def mirrored(self, rule: str) -> Inertial:
         """Apply a URDF mirror rule: '-y' right legs, '-x' rear legs, '-x-y' both, '=' identity."""
         x, y, z = self.pos
         ixy, ixz, iyz = self.ixy, self.ixz, self.iyz
@@ -70,7 +70,7 @@ class Geom:
     name: str | None = None
     cls: str = "collision"
 
-    def mirrored_y(self) -> "Geom":
+    def mirrored_y(self) -> Geom:
         x, y, z = self.pos
         return dataclasses.replace(self, pos=(x, -y, z))
 

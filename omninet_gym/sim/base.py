@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 import torch
-
 from omninet_robots import FOOT_NAMES, JOINT_NAMES, LEGS
 
 CONTACT_GROUPS: tuple[str, ...] = ("foot", "trunk", "hip", "thigh", "calf")
@@ -118,5 +117,5 @@ class SimBackend(abc.ABC):
     def commit_model_fields(self) -> None:
         """Recompute the model constants derived from fields written through ``model_field``."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027  (optional hook, a no-op by default)
         """Release native resources."""

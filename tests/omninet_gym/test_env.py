@@ -11,7 +11,9 @@ from omninet_gym import OBS_GROUPS, OmniJumpEnv, make_env, task_id
 SIZES = {"policy": 46, "history": 920, "estimator_target": 10, "height_scan": 187}
 
 
-@pytest.mark.parametrize("env_id", ["OmniJump-Go2-v0", "OmniJump-Aliengo-v0", "OmniTrot-Go2-v0", "OmniJump-Go2-Play-v0"])
+@pytest.mark.parametrize(
+    "env_id", ["OmniJump-Go2-v0", "OmniJump-Aliengo-v0", "OmniTrot-Go2-v0", "OmniJump-Go2-Play-v0"]
+)
 def test_gym_make(env_id):
     env = gym.make(env_id, num_envs=3, device="cpu", seed=1)
     assert isinstance(env, OmniJumpEnv)

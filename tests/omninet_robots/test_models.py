@@ -5,7 +5,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-
 from omninet_robots import FOOT_NAMES, JOINT_NAMES, ROBOTS, get_robot
 
 # joint limits and torque limits from Unitree's URDFs (Go2 release used by the authors; Aliengo aliengo_old)

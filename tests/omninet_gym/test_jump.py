@@ -1,0 +1,139 @@
+"""Jump bookkeeping: phases on a scripted hop, the +-0.04 m success rule, per-flight statistics."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from omninet_gym import Phase, make_cfg, make_env
+from omninet_gym.config import JumpCfg
+from omninet_gym.jump import JumpTracker
+
+
+def scripted_hop(env, steps: int = 110) -> list[dict]:
+    """Stand, crouch slowly, extend for 0.14 s, hold the default pose: one clean vertical hop (apex ~0.52 m)."""
+    q0 = env.default_joint_pos
+    crouch = q0.clone()
+    crouch[[1, 4]], crouch[[7, 10]], crouch[2::3] = 1.15, 1.35, -2.0
+    ext = q0.clone()
+    ext[[1, 4]], ext[[7, 10]], ext[2::3] = 0.5, 0.7, -1.1
+    log = []
+    for t in range(steps):
+        if t < 25:
+            target = q0
+        elif t < 45:
+            target = q0 + (crouch - q0) * (t - 24) / 20
+        elif t < 52:
+            target = ext
+        else:
+            target = q0
+        action = ((target - q0) / env.cfg.actions.scale).expand(env.num_envs, 12)
+        _, reward, term, trunc, extras = env.step(action)
+        j = env.jump
+        log.append(
+            {
+                "phase": j.phase.clone(),
+                "touchdown": j.touchdown.clone(),
+                "success": j.success.clone(),
+                "apex": j.apex.clone(),
+                "height": env.state.base_height.clone(),
+                "terminated": term.clone(),
+                "air_time": j.air_time.clone(),
+                "success_reward": env.reward_manager.last_terms["successful_jump"].clone(),
+            }
+        )
+    return log
+
+
+@pytest.fixture(scope="module")
+def hop():
+    """Three identical robots hopping under three height commands (commands do not change physics)."""
+    env = make_env("jump", "go2", num_envs=3, cfg=make_cfg("jump", "go2", play=True))
+    log = scripted_hop(env)
+    return env, log
+
+
+def test_phase_sequence(hop):
+    env, log = hop
+    phases = [int(r["phase"][0]) for r in log]
+    assert not any(bool(r["terminated"][0]) for r in log)
+    td = [t for t, r in enumerate(log) if r["touchdown"][0]]
+    assert len(td) == 1
+    t_td = td[0]
+    flight = [t for t, p in enumerate(phases) if p in (Phase.FLIGHT_ASCENDING, Phase.FLIGHT_DESCENDING)]
+    assert flight and flight[-1] == t_td - 1 and flight == list(range(flight[0], t_td))
+    # order: stance ... take-off ... ascending ... descending ... landing
+    first = {p: phases.index(int(p)) for p in Phase}
+    assert (
+        first[Phase.STANCE]
+        < first[Phase.TAKEOFF]
+        < first[Phase.FLIGHT_ASCENDING]
+        < first[Phase.FLIGHT_DESCENDING]
+        < first[Phase.LANDING]
+    )
+    assert phases[t_td] == Phase.LANDING
+    # the ascending -> descending switch happens at the apex (within a step: velocity sign vs sampled height)
+    heights = torch.stack([r["height"][0] for r in log])
+    peak = int(heights[flight[0] : t_td].argmax()) + flight[0]
+    switch = next(t for t in flight if phases[t] == Phase.FLIGHT_DESCENDING)
+    assert abs(switch - peak) <= 1
+    assert all(phases[t] == Phase.FLIGHT_ASCENDING for t in flight if t < switch)
+    assert all(phases[t] == Phase.FLIGHT_DESCENDING for t in flight if t >= switch)
+    # the apex at touch-down is the highest base height of the flight; landing lasts 0.2 s = 10 steps
+    assert float(log[t_td]["apex"][0]) == pytest.approx(float(heights[flight[0] : t_td].max()), abs=1e-6)
+    assert all(phases[t] == Phase.LANDING for t in range(t_td, t_td + 10))
+    assert float(log[t_td]["air_time"][0]) == pytest.approx(len(flight) * env.step_dt)
+    assert float(log[t_td + 1]["apex"][0]) == pytest.approx(env.robot.nominal_height)
+
+
+def test_success_rule_band():
+    """Success exactly when |apex - h_cmd| < 0.04 at touch-down; the success reward pays on that step only."""
+    env = make_env("jump", "go2", num_envs=5, cfg=make_cfg("jump", "go2", play=True))
+    probe = scripted_hop(make_env("jump", "go2", num_envs=1, cfg=make_cfg("jump", "go2", play=True)))
+    t_td = next(t for t, r in enumerate(probe) if r["touchdown"][0])
+    apex = float(probe[t_td]["apex"][0])
+    offsets = torch.tensor([0.0, 0.035, -0.035, 0.045, -0.045])
+    env.set_commands(torch.stack([torch.zeros(5), torch.zeros(5), torch.zeros(5), apex + offsets], dim=1))
+    log = scripted_hop(env)
+    r = log[t_td]
+    assert r["touchdown"].all()
+    assert r["success"].tolist() == [True, True, True, False, False]
+    assert torch.allclose(r["success_reward"], r["success"].float() * 20.0 * env.step_dt)
+    for t, row in enumerate(log):
+        if t != t_td:
+            assert not row["success"].any() and (row["success_reward"] == 0).all()
+
+
+def test_stand_command_never_succeeds():
+    env = make_env("jump", "go2", num_envs=1, cfg=make_cfg("jump", "go2", play=True))
+    env.set_commands(torch.tensor([0.0, 0.0, 0.0, 0.32]))
+    log = scripted_hop(env)
+    assert any(r["touchdown"][0] for r in log) and not any(r["success"][0] for r in log)
+    assert env.jump.num_jumps[0] == 0
+
+
+def test_tracker_synthetic_contacts():
+    """Unit test on hand-made signals: the two-step contact filter, settling and a single touch-down."""
+    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
+    on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
+    seq = [on, on, off, off, off, off, on, on]
+    hz = [0.34, 0.34, 0.40, 0.50, 0.55, 0.45, 0.35, 0.34]
+    vz = [0.0, 0.0, 1.0, 1.0, 0.1, -1.0, -1.0, 0.0]
+    out = []
+    for f, h, v in zip(seq, hz, vz):
+        tr.update(
+            f,
+            torch.tensor([h]),
+            torch.tensor([v]),
+            torch.zeros(1, 2),
+            torch.zeros(1),
+            torch.tensor([0.55]),
+            torch.tensor([True]),
+        )
+        out.append((bool(tr.mid_air[0]), bool(tr.touchdown[0]), float(tr.apex[0]), int(tr.phase[0])))
+    # the first free step is still "in contact" through the filter
+    assert [o[0] for o in out] == [False, False, False, True, True, True, False, False]
+    assert [o[1] for o in out] == [False] * 6 + [True, False]
+    assert out[6][2] == pytest.approx(0.55) and bool(tr.success[0]) is False  # success only on the touch-down step
+    assert out[3][3] == Phase.FLIGHT_ASCENDING and out[5][3] == Phase.FLIGHT_DESCENDING and out[6][3] == Phase.LANDING
+    assert tr.num_jumps[0] == 1 and tr.num_success[0] == 1
