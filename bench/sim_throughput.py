@@ -19,6 +19,7 @@ import time
 import torch
 
 import omninet_gym  # noqa: F401  (registers the ids)
+from omninet_gym.env import single_threaded
 from omninet_gym.registry import make_env
 
 
@@ -49,6 +50,15 @@ def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, war
         env.step(a)
         full_wall += time.perf_counter() - w0
         full_cpu += time.process_time() - c0
+    # reward computation alone on the final states (issue: < 10 % of env.step)
+    reps = 20
+    sums = {k: v.clone() for k, v in env.reward_manager.episode_sums.items()}
+    compute = single_threaded(env.reward_manager.compute)  # as inside env.step
+    w0 = time.perf_counter()
+    for _ in range(reps):
+        compute(env)
+    reward_ms = 1e3 * (time.perf_counter() - w0) / reps
+    env.reward_manager.episode_sums = sums
     env.close()
     return {
         "num_envs": num_envs,
@@ -67,6 +77,8 @@ def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, war
         "raw_ms_per_step": 1e3 * raw_wall / steps,
         "full_cpu_ms_per_step": 1e3 * full_cpu / steps,
         "raw_cpu_ms_per_step": 1e3 * raw_cpu / steps,
+        "reward_ms_per_step": reward_ms,
+        "reward_fraction_of_step": reward_ms / (1e3 * full_wall / steps),
         "load_avg_start": load0,
         "load_avg_end": _other_load(),
     }
@@ -93,6 +105,7 @@ def main() -> None:
         f"cpu {r['full_cpu_ms_per_step']:.1f} ms)\n"
         f"  raw physics   : {r['raw_env_steps_per_s']:9.0f} env-steps/s  ({r['raw_ms_per_step']:.1f} ms/step, "
         f"cpu {r['raw_cpu_ms_per_step']:.1f} ms)\n"
+        f"  rewards       : {r['reward_ms_per_step']:.2f} ms/step = {100 * r['reward_fraction_of_step']:.1f} % of env.step\n"
         f"  ratio full/raw: {r['ratio_wall']:.3f} (wall), {r['ratio_cpu']:.3f} (cpu)   "
         f"load avg {r['load_avg_start']:.2f} -> {r['load_avg_end']:.2f}"
     )

@@ -8,7 +8,9 @@ env is its first obs of the new episode). ``omninet_rl.adapter`` turns this into
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+import functools
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import gymnasium as gym
 import mujoco
@@ -40,12 +42,38 @@ from .terrain import prepare_terrain
 OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_scan")
 """Observation group names, in the order they appear in the TensorDict."""
 
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def single_threaded(fn: F) -> F:
+    """Run the env's torch math on one intra-op thread, restoring the caller's setting afterwards.
+
+    The env's tensors are small elementwise work ((N, <=920) at most); with several OpenMP threads each op pays a
+    barrier, and a busy core (the physics pool, another process) turns microseconds into milliseconds: measured
+    200x slower reward computation at N=4096 with 2 threads on a loaded 2-core machine. The learner's matrix work
+    keeps its own thread count.
+    """
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        previous = torch.get_num_threads()
+        if previous == 1:
+            return fn(*args, **kwargs)
+        torch.set_num_threads(1)
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            torch.set_num_threads(previous)
+
+    return wrapper  # type: ignore[return-value]
+
 
 class OmniJumpEnv(gym.Env):
     """N quadrupeds jumping (or trotting) to commands, stepped together."""
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
 
+    @single_threaded
     def __init__(self, cfg: EnvCfg, num_envs: int = 1, device: str | torch.device = "cpu", seed: int = 0):
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive int, got {num_envs!r}")
@@ -132,6 +160,7 @@ class OmniJumpEnv(gym.Env):
         return {"aerial": t(q["aerial"]), "prelanding": t(q["pre_landing"]), "landing": t(q["landing"])}
 
     # -- gymnasium / rsl-rl API ----------------------------------------------------------------------------
+    @single_threaded
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[TensorDict, dict]:
         """Reset every env (optionally reseeding); returns (obs, extras)."""
         if seed is not None:
@@ -145,6 +174,7 @@ class OmniJumpEnv(gym.Env):
         assert self._obs is not None
         return self._obs
 
+    @single_threaded
     def step(self, action: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, torch.Tensor, dict]:
         """Apply actions (N, 12) for one policy step; reset finished envs; return the 5-tuple."""
         action = self._check_action(action)
@@ -208,6 +238,7 @@ class OmniJumpEnv(gym.Env):
         extras = {"time_outs": truncated, "log": log, "diverged": diverged}
         return self._obs, reward, terminated, truncated, extras
 
+    @single_threaded
     def set_commands(self, command: Any, env_ids: torch.Tensor | None = None) -> None:
         """Set [v_x, v_y, yaw_rate, height] for ``env_ids`` (all if None); see ``CommandManager.set``."""
         self.commands.set(command, env_ids)
@@ -297,6 +328,7 @@ class OmniJumpEnv(gym.Env):
         pj[env_ids] = self.state.joint_vel[env_ids]
         self.prev_joint_vel = pj
 
+    @single_threaded
     def write_state(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> TensorDict:
         """Put ``env_ids`` into a given physics state (qpos (n, 19), qvel (n, 18)) without starting a new episode;
         returns the refreshed observations (scripted starts, tests, replays)."""

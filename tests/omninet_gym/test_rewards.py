@@ -1,0 +1,170 @@
+"""Every reward term on a hand-built state, its value computed by hand; Table I weights; logging."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pytest
+import torch
+
+from omninet_gym import Phase, make_env
+from omninet_gym import rewards as R
+from omninet_gym.config import reward_terms
+from omninet_gym.tasks import AuthorsJumpRewardsCfg, JumpRewardsCfg
+
+
+def fake_env(**over):
+    """Two envs: env 0 and env 1 differ where a term should tell them apart."""
+    q0 = torch.linspace(-1, 1, 12)
+    state = SimpleNamespace(
+        base_height=torch.tensor([0.50, 0.30]),
+        base_lin_vel_w=torch.tensor([[1.0, 0.0, 0.2], [0.0, 0.5, 0.0]]),
+        base_lin_vel_b=torch.tensor([[1.0, 0.0, 0.2], [0.0, 0.5, -0.3]]),
+        base_ang_vel_b=torch.tensor([[0.0, 0.0, 0.5], [0.1, 0.0, -0.2]]),
+        yaw=torch.tensor([0.0, math.pi / 2]),
+        projected_gravity=torch.tensor([[0.1, -0.2, -0.97], [0.0, 0.0, -1.0]]),
+        joint_pos=torch.stack([q0 + 0.1, q0 - 0.2]),
+        joint_vel=torch.stack([torch.ones(12), torch.zeros(12)]),
+        joint_torque=torch.stack([torch.full((12,), 2.0), torch.zeros(12)]),
+        body_contact_force=torch.tensor([[0.0] * 13, [0.0, 5.0, 0.0, 0.0, 0.0, 0.05, 3.0] + [0.0] * 6]),
+    )
+    jump = SimpleNamespace(
+        apex=torch.tensor([0.60, 0.34]),
+        success=torch.tensor([True, False]),
+        phase=torch.tensor([int(Phase.FLIGHT_ASCENDING), int(Phase.STANCE)]),
+    )
+    jump.phase_mask = lambda *ps: sum((jump.phase == int(p)) for p in ps).bool()
+    commands = SimpleNamespace(command=torch.tensor([[0.8, 0.1, 0.3, 0.65], [0.0, 0.0, 0.0, 0.32]]))
+    commands.is_jump = commands.command[:, 3] >= 0.38
+    env = SimpleNamespace(
+        state=state,
+        jump=jump,
+        commands=commands,
+        action=torch.stack([torch.full((12,), 0.5), torch.zeros(12)]),
+        last_action=torch.stack([torch.zeros(12), torch.zeros(12)]),
+        prev_joint_vel=torch.stack([torch.zeros(12), torch.zeros(12)]),
+        step_dt=0.02,
+        default_joint_pos=q0,
+        pose_targets={"aerial": q0, "prelanding": q0 + 1, "landing": q0},
+        feet_air_time_at_contact=torch.tensor([[0.0, 0.7, 0.0, 0.0], [0.3, 0.0, 0.0, 0.0]]),
+        num_envs=2,
+        device=torch.device("cpu"),
+    )
+    for k, v in over.items():
+        setattr(env, k, v)
+    return env
+
+
+def close(a, b):
+    torch.testing.assert_close(a, torch.tensor(b, dtype=torch.float32), rtol=1e-5, atol=1e-6)
+
+
+def test_height_tracking():
+    env = fake_env()
+    # env 0: apex 0.60 vs 0.65 -> e^{-20*0.0025}; env 1: stand command -> masked to 0
+    close(R.height_tracking(env), [math.exp(-20 * 0.05**2), 0.0])
+    close(R.height_tracking(env, signal="instant"), [math.exp(-20 * 0.15**2), 0.0])
+
+
+def test_successful_jump():
+    close(R.successful_jump(fake_env()), [1.0, 0.0])
+
+
+def test_lin_vel_tracking_in_heading_frame():
+    env = fake_env()
+    # env 0: yaw 0, v=(1, 0) vs (0.8, 0.1): err 0.04 + 0.01; env 1: yaw 90deg, world v (0, 0.5) = heading (0.5, 0)
+    close(R.lin_vel_tracking(env), [math.exp(-4 * 0.05), math.exp(-4 * 0.25)])
+
+
+def test_ang_vel_tracking():
+    close(R.ang_vel_tracking(fake_env()), [math.exp(-4 * 0.2**2), math.exp(-4 * 0.2**2)])
+
+
+def test_orientation():
+    close(R.orientation(fake_env()), [0.01 + 0.04, 0.0])
+
+
+def test_joint_angle_terms_use_their_phase_and_target():
+    env = fake_env()
+    close(R.joint_angle_aerial(env), [12 * 0.1, 0.0])  # env 0 rising: |q - q_air| = 0.1 each
+    close(R.joint_angle_prelanding(env), [0.0, 0.0])  # nobody descending
+    close(R.joint_angle_landing(env), [0.0, 12 * 0.2])  # env 1 on the ground
+    env.jump.phase = torch.tensor([int(Phase.FLIGHT_DESCENDING), int(Phase.LANDING)])
+    close(R.joint_angle_prelanding(env), [12 * 0.9, 0.0])  # |q0 + 0.1 - (q0 + 1)|
+    close(R.joint_angle_landing(env), [0.0, 12 * 0.2])
+    close(R.joint_angle_aerial(env), [0.0, 0.0])
+
+
+def test_collisions_counts_legs_not_trunk():
+    close(R.collisions(fake_env()), [0.0, 2.0])  # 5 N hip and 3 N thigh; 0.05 N is below threshold
+
+
+def test_smoothness_terms():
+    env = fake_env()
+    close(R.joint_torque(env), [12 * 4.0, 0.0])
+    close(R.action_rate(env), [12 * 0.25, 0.0])
+    close(R.joint_acc(env), [12 * (1 / 0.02) ** 2, 0.0])
+
+
+def test_gait_terms():
+    env = fake_env()
+    close(R.feet_air_time(env, threshold=0.5), [0.2, 0.0])  # env 1 has no velocity command
+    close(R.stand_still(env), [0.0, 12 * 0.2])
+    close(R.base_height(env, target=0.32), [0.18**2, 0.02**2])
+    close(R.lin_vel_z(env), [0.04, 0.09])
+
+
+def test_table_one_weights():
+    """The default preset is the paper's Table I, term for term."""
+    w = {k: t.weight for k, t in reward_terms(JumpRewardsCfg()).items()}
+    assert w == {
+        "height_tracking": 1.0,
+        "successful_jump": 20.0,
+        "lin_vel_tracking": 1.5,
+        "ang_vel_tracking": 0.6,
+        "orientation": -0.8,
+        "joint_angle_aerial": -0.4,
+        "joint_angle_prelanding": -0.6,
+        "joint_angle_landing": -0.12,
+        "collisions": -1.0,
+        "joint_torque": -1e-5,
+        "action_rate": -0.01,
+        "joint_acc": -2.5e-7,
+    }
+    a = {k: t.weight for k, t in reward_terms(AuthorsJumpRewardsCfg()).items()}
+    assert a["height_tracking"] == 2.0 and a["successful_jump"] == 40.0 and a["joint_torque"] == -1e-6
+
+
+def test_manager_scales_by_dt_and_sums_episodes():
+    env = make_env("jump", "go2", num_envs=2, rewards="paper")
+    m = env.reward_manager
+    _, rew, *_ = env.step(torch.zeros(2, 12))
+    total = sum(m.last_terms.values())
+    torch.testing.assert_close(rew, total)
+    torch.testing.assert_close(m.last_terms["orientation"], -0.8 * 0.02 * R.orientation(env))
+
+
+def test_random_rollout_logs_every_term():
+    """N=64 random actions: >= 12 Episode_Reward terms, all finite, plus jump statistics."""
+    env = make_env("jump", "go2", num_envs=64, seed=0)
+    env.episode_length_buf = torch.randint(0, env.max_episode_length, (64,), generator=torch.Generator().manual_seed(0))
+    g = torch.Generator().manual_seed(1)
+    seen: dict[str, float] = {}
+    for _ in range(150):
+        *_, extras = env.step(0.8 * torch.randn(64, 12, generator=g))
+        seen.update(extras["log"])
+    terms = [k for k in seen if k.startswith("Episode_Reward/")]
+    assert len(terms) >= 12
+    assert all(math.isfinite(v) for v in seen.values())
+    assert {"Jump/success_rate", "Jump/apex_error", "Jump/aerial_time"} <= set(seen)
+
+
+@pytest.mark.parametrize("task", ["jump", "trot"])
+def test_terms_finite_in_env(task):
+    env = make_env(task, "go2", num_envs=4, seed=2)
+    for _ in range(5):
+        env.step(torch.randn(4, 12))
+    for name, t in env.reward_manager.terms.items():
+        v = t.func(env, **t.params)
+        assert v.shape == (4,) and torch.isfinite(v).all(), name
