@@ -40,6 +40,10 @@ def scripted_hop(env, steps: int = 110) -> list[dict]:
                 "terminated": term.clone(),
                 "air_time": j.air_time.clone(),
                 "success_reward": env.reward_manager.last_terms["successful_jump"].clone(),
+                "pose_terms": {
+                    k: env.reward_manager.last_terms[k].clone()
+                    for k in ("joint_angle_aerial", "joint_angle_prelanding", "joint_angle_landing")
+                },
             }
         )
     return log
@@ -137,3 +141,20 @@ def test_tracker_synthetic_contacts():
     assert out[6][2] == pytest.approx(0.55) and bool(tr.success[0]) is False  # success only on the touch-down step
     assert out[3][3] == Phase.FLIGHT_ASCENDING and out[5][3] == Phase.FLIGHT_DESCENDING and out[6][3] == Phase.LANDING
     assert tr.num_jumps[0] == 1 and tr.num_success[0] == 1
+
+
+def test_pose_terms_switch_with_phase(hop):
+    """On the scripted hop each IK pose term is non-zero exactly in its own phase."""
+    _, log = hop
+    own = {
+        "joint_angle_aerial": {Phase.FLIGHT_ASCENDING},
+        "joint_angle_prelanding": {Phase.FLIGHT_DESCENDING},
+        "joint_angle_landing": {Phase.STANCE, Phase.TAKEOFF, Phase.LANDING},
+    }
+    for name, phases in own.items():
+        active = [bool(r["pose_terms"][name][0] != 0) for r in log]
+        inside = [int(r["phase"][0]) in phases for r in log]
+        assert any(active), name
+        assert all(a <= i for a, i in zip(active, inside)), name  # never outside its phase
+        assert sum(a for a, i in zip(active, inside) if i) >= sum(inside) - 1, name  # on (almost) throughout it
+        assert all(float(r["pose_terms"][name][0]) <= 0 for r in log)  # penalties
