@@ -1,0 +1,197 @@
+"""Checkpoints: exact round trip, resume numbering, clear errors on mismatch/corruption, atomic writes."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+import torch
+
+from omninet_rl.checkpoints import (
+    CheckpointError,
+    CheckpointMismatchError,
+    atomic_torch_save,
+    find_latest_checkpoint,
+    list_checkpoints,
+    read_checkpoint,
+    resolve_checkpoint,
+)
+
+from .helpers import fill_rollout, make_runner, one_thread, small_cfg, state_tensors
+
+__all__ = ["one_thread"]
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture
+def trained(tmp_path, one_thread):
+    """A runner after one update (so optimizer state, normalisers and lr are non-trivial), saved once."""
+    runner = make_runner(small_cfg(num_envs=16))
+    fill_rollout(runner)
+    runner.alg.update()
+    runner.alg.learning_rate = 3.3e-4
+    for group in runner.alg.optimizer.param_groups:
+        group["lr"] = 3.3e-4
+    runner.current_learning_iteration = 7
+    path = tmp_path / "jump-go2" / "2026-01-01_00-00-00" / "model_7.pt"
+    runner.save(str(path))
+    return runner, path
+
+
+def test_save_load_round_trip_is_exact(trained):
+    runner, path = trained
+    fresh = make_runner(small_cfg(num_envs=16), seed=99)
+    before = state_tensors(runner)
+    assert any(not torch.equal(before[k], v) for k, v in state_tensors(fresh).items() if k in before)
+    fresh.load(str(path))
+    after = state_tensors(fresh)
+    assert before.keys() == after.keys()
+    for key in before:
+        assert torch.equal(before[key], after[key]), key
+    assert fresh.alg.learning_rate == pytest.approx(3.3e-4)
+    assert fresh.current_learning_iteration == 8  # continues at the iteration after the saved one
+    assert "actor.estimator.0.weight" in before and "actor.history_normalizer._mean" in before
+
+
+def test_resume_continues_at_next_iteration(trained, tmp_path):
+    _, path = trained
+    fresh = make_runner(small_cfg(num_envs=16), log_dir=tmp_path / "resumed", seed=5)
+    fresh.load(str(path))
+    fresh.learn(2)
+    assert [p.name for p in list_checkpoints(tmp_path / "resumed")] == ["model_9.pt"]
+    assert read_checkpoint(tmp_path / "resumed" / "model_9.pt")["iter"] == 9
+
+
+def test_metadata_in_checkpoint(trained):
+    _, path = trained
+    meta = read_checkpoint(path)["omninet"]
+    assert meta["robot"] == "go2" and meta["task"] == "jump" and meta["obs_variant"] == "ours"
+    assert meta["obs_layout"] == {"policy": 46, "history": 920, "estimator_target": 10, "height_scan": 187}
+    assert meta["deployment_info"]["joint_names"][0] == "FL_hip_joint"
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [({"robot": "aliengo"}, "robot: checkpoint has 'go2', this run has 'aliengo'"),
+     ({"obs_variant": "no-vel"}, "obs_variant: checkpoint has 'ours', this run has 'no-vel'")],
+)
+def test_mismatched_checkpoint_names_the_mismatch(trained, change, message, one_thread):
+    _, path = trained
+    cfg = small_cfg(num_envs=4)
+    for key, value in change.items():
+        setattr(cfg, key, value)
+    with pytest.raises(CheckpointMismatchError, match=message):
+        make_runner(cfg).load(str(path))
+
+
+def test_other_task_only_warns(trained, one_thread):
+    _, path = trained
+    cfg = small_cfg(num_envs=4)
+    cfg.task = "trot"
+    with pytest.warns(UserWarning, match="trained on task 'jump'"):
+        make_runner(cfg).load(str(path))
+
+
+def test_load_policy_for_inference(trained):
+    from omninet_rl import load_policy
+
+    runner, path = trained
+    policy = load_policy(path)
+    p, h = torch.randn(3, 46), torch.randn(3, 920)
+    actions, estimates = policy(p, h)
+    ref = runner.alg.actor.as_deploy()(p, h)
+    assert torch.equal(actions, ref[0]) and torch.equal(estimates, ref[1])
+
+
+def test_corrupt_and_foreign_checkpoints_raise_clear_errors(trained, tmp_path):
+    runner, path = trained
+    truncated = tmp_path / "model_8.pt"
+    truncated.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(CheckpointError, match="corrupt"):
+        runner.load(str(truncated))
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="corrupt"):
+        runner.load(str(garbage))
+    foreign = tmp_path / "foreign.pt"
+    plain = runner.alg.save() | {"iter": 1, "infos": None}
+    torch.save(plain, foreign)
+    with pytest.raises(CheckpointError, match="not written by omninet"):
+        runner.load(str(foreign))
+    with pytest.raises(CheckpointError, match="does not exist"):
+        runner.load(str(tmp_path / "missing.pt"))
+
+
+def test_interrupted_save_keeps_previous_checkpoint(trained, monkeypatch):
+    runner, path = trained
+    good = path.read_bytes()
+
+    def dying_save(obj, f, *args, **kwargs):
+        f.write(b"PK\x03\x04 half a checkpoint")
+        raise KeyboardInterrupt  # what a Ctrl-C or a kill in the middle of torch.save looks like to Python
+
+    monkeypatch.setattr(torch, "save", dying_save)
+    with pytest.raises(KeyboardInterrupt):
+        runner.save(str(path))  # overwrite the same file
+    with pytest.raises(KeyboardInterrupt):
+        runner.save(str(path.with_name("model_8.pt")))  # a new file
+    monkeypatch.undo()
+    assert path.read_bytes() == good
+    assert not path.with_name("model_8.pt").exists()
+    assert list(path.parent.glob(".*.tmp")) == []  # the temp file was cleaned up
+    assert find_latest_checkpoint(path.parent.parent) == path
+    read_checkpoint(path)
+
+
+def test_sigkill_during_save_leaves_last_checkpoint_loadable(tmp_path):
+    """A real SIGKILL while torch.save is half-way through writing the next checkpoint."""
+    run = tmp_path / "jump-go2" / "2026-01-01_00-00-00"
+    script = textwrap.dedent(
+        f"""
+        import sys, time, torch
+        sys.path.insert(0, {str(REPO)!r})
+        from omninet_rl.checkpoints import atomic_torch_save
+        atomic_torch_save({{"actor_state_dict": {{}}, "omninet": {{}}, "iter": 0}}, {str(run / "model_0.pt")!r})
+        real_save = torch.save
+        def slow_save(obj, f, *a, **k):
+            f.write(b"PK\\x03\\x04 partial")
+            f.flush()
+            print("MID", flush=True)
+            time.sleep(60)
+        torch.save = slow_save
+        atomic_torch_save({{"actor_state_dict": {{}}, "omninet": {{}}, "iter": 1}}, {str(run / "model_1.pt")!r})
+        """
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "MID"
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    assert [p.name for p in list_checkpoints(run)] == ["model_0.pt"]
+    assert len(list(run.glob(".model_1.pt.*.tmp"))) == 1  # the partial write is only a hidden temp file
+    latest = resolve_checkpoint("latest", tmp_path / "jump-go2")
+    assert latest == run / "model_0.pt"
+    assert read_checkpoint(latest)["iter"] == 0
+
+
+def test_find_latest_prefers_newest_run_with_a_checkpoint(tmp_path):
+    exp = tmp_path / "jump-go2"
+    old, new, empty = exp / "2026-01-01_00-00-00_a", exp / "2026-01-02_00-00-00_b", exp / "2026-01-03_00-00-00"
+    for d in (old, new, empty):
+        d.mkdir(parents=True)
+    for d, its in ((old, (0, 50, 99)), (new, (0, 2, 10))):
+        for it in its:
+            atomic_torch_save({"iter": it}, d / f"model_{it}.pt")
+    (new / "model_11.pt.tmp").write_bytes(b"")
+    assert find_latest_checkpoint(exp) == new / "model_10.pt"  # numeric, not lexicographic; tmp ignored
+    assert resolve_checkpoint(str(old), exp) == old / "model_99.pt"
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        find_latest_checkpoint(tmp_path / "trot-go2")

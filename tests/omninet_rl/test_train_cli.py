@@ -1,0 +1,119 @@
+"""train.py: flags, torchrun argument handling, a tiny run with the dummy env, and --resume latest."""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+import json
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from omninet_rl.checkpoints import list_checkpoints, read_checkpoint
+
+from .dummy_env import make_dummy_env
+from .helpers import one_thread
+
+__all__ = ["one_thread"]
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def train():
+    spec = importlib.util.spec_from_file_location("omninet_train_cli", REPO / "train.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses needs the module registered
+    spec.loader.exec_module(module)
+    yield module
+    sys.modules.pop(spec.name, None)
+
+
+def test_help_documents_every_flag(train):
+    text = train.build_parser().format_help()
+    for flag in ("--task", "--robot", "--num-envs", "--max-iterations", "--device", "--seed", "--resume",
+                 "--run-name", "--logger", "--preset", "--obs-variant"):
+        assert flag in text
+    action_help = {a.dest: a.help for a in train.build_parser()._actions}
+    assert all(action_help.values()), "every flag has a help text"
+
+
+def test_single_process_keeps_device_and_seed(train):
+    d = train.resolve_distributed("cpu", 7, environ={})
+    assert (d.device, d.seed, d.rank, d.world_size) == ("cpu", 7, 0, 1)
+
+
+def test_torchrun_rank_gets_its_gpu_and_seed(train):
+    env = {"WORLD_SIZE": "4", "RANK": "6", "LOCAL_RANK": "2", "LOCAL_WORLD_SIZE": "4"}
+    env["RANK"] = "2"
+    d = train.resolve_distributed("cuda", 1, environ=env)
+    assert (d.device, d.seed, d.rank, d.local_rank, d.world_size) == ("cuda:2", 3, 2, 2, 4)
+    assert train.resolve_distributed("cuda:0", 1, environ=env).device == "cuda:2"  # rsl-rl demands cuda:LOCAL_RANK
+
+
+def test_torchrun_rejects_cpu_and_bad_ranks(train):
+    with pytest.raises(SystemExit, match="needs --device cuda"):
+        train.resolve_distributed("cpu", 1, environ={"WORLD_SIZE": "2", "RANK": "0", "LOCAL_RANK": "0"})
+    with pytest.raises(SystemExit, match="bad torchrun ranks"):
+        train.resolve_distributed("cuda", 1, environ={"WORLD_SIZE": "2", "RANK": "3", "LOCAL_RANK": "0"})
+
+
+def test_presets_and_overrides(train):
+    args = train.build_parser().parse_args(["--device", "cpu"])
+    cfg = train.resolve_cfg(args)
+    assert cfg.preset == "cpu" and cfg.algorithm.use_mixed_precision
+    args = train.build_parser().parse_args(["--device", "cuda", "--num-envs", "8", "--obs-variant", "no-vel"])
+    cfg = train.resolve_cfg(args)
+    assert (cfg.preset, cfg.num_envs, cfg.max_iterations, cfg.obs_variant) == ("paper", 8, 5000, "no-vel")
+
+
+def test_run_then_resume_latest(train, tmp_path, one_thread):
+    def factory(**kw):
+        env = make_dummy_env(**kw)
+        assert kw["num_envs"] == 6 and kw["device"] == "cpu"
+        return env
+
+    argv = ["--task", "jump", "--num-envs", "6", "--max-iterations", "1", "--device", "cpu", "--seed", "3"]
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        run1 = train.main([*argv, "--run-name", "first"], log_root=tmp_path, env_factory=factory)
+    assert run1 is not None and run1.parent == tmp_path / "jump-go2" and run1.name.endswith("_first")
+    assert [p.name for p in list_checkpoints(run1)] == ["model_0.pt"]
+    assert (run1 / "exported" / "policy.onnx").is_file() and (run1 / "exported" / "policy.json").is_file()
+    events = EventAccumulator(str(run1))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    assert {"Loss/estimator", "Loss/estimator_com", "Loss/estimator_feet", "Loss/estimator_vel"} <= tags
+    assert {"Loss/surrogate", "Perf/total_fps", "Episode_Reward/dummy_tracking"} <= tags
+    assert [e.step for e in events.Scalars("Loss/estimator_com")] == [0]
+    cfg = yaml.safe_load((run1 / "config.yaml").read_text())
+    assert cfg["train"]["num_envs"] == 6 and cfg["rsl_rl"]["obs_groups"]["critic"][0] == "estimator_target"
+    assert "Steps per second" in out.getvalue() and "ETA" in out.getvalue()
+
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        run2 = train.main([*argv, "--resume", "latest"], log_root=tmp_path, env_factory=factory)
+    assert run2 is not None and run2 != run1
+    assert "Learning iteration 1/2" in out.getvalue() and "resumed from" in out.getvalue()
+    assert [p.name for p in list_checkpoints(run2)] == ["model_1.pt"]  # the iteration after run1's model_0
+    assert read_checkpoint(run2 / "model_1.pt")["iter"] == 1
+    assert yaml.safe_load((run2 / "config.yaml").read_text())["resumed_from"] == str(run1 / "model_0.pt")
+
+    # the resumed run continued run1's optimizer (Adam step counts add up), it did not start from scratch
+    def adam_steps(path: Path) -> int:
+        return int(read_checkpoint(path)["optimizer_state_dict"]["state"][0]["step"])
+
+    per_run = 1 * 5 * 4  # iterations x epochs x mini-batches
+    assert adam_steps(run1 / "model_0.pt") == per_run and adam_steps(run2 / "model_1.pt") == 2 * per_run
+    assert json.loads((run2 / "exported" / "policy.json").read_text())["network"]["iteration"] == 1
+
+
+def test_resume_errors_are_clear(train, tmp_path):
+    with pytest.raises(SystemExit, match="no checkpoint"):
+        train.main(["--device", "cpu", "--resume", "latest"], log_root=tmp_path, env_factory=make_dummy_env)
+    with pytest.raises(SystemExit, match="does not exist"):
+        train.main(["--device", "cpu", "--resume", str(tmp_path / "nope.pt")], log_root=tmp_path,
+                   env_factory=make_dummy_env)

@@ -1,0 +1,234 @@
+"""Train an OmniNet jump (or trot) policy with its height estimator: a thin CLI over :mod:`omninet_rl`.
+
+    python train.py --task jump --robot go2                        # preset "cpu" on CPU, "paper" on CUDA
+    python train.py --task jump --num-envs 64 --max-iterations 3   # smoke run
+    python train.py --task jump --resume latest                    # continue the newest jump-go2 run
+    torchrun --nproc_per_node=4 train.py --task jump --device cuda # multi-GPU (rsl-rl's own NCCL support)
+
+Each run writes ``logs/<task>-<robot>/<timestamp>_<name>/``: ``config.yaml`` (the resolved configuration),
+TensorBoard events, ``model_<it>.pt`` checkpoints (atomic) and ``exported/policy.{onnx,pt,json}`` after each save.
+"""
+
+from __future__ import annotations
+
+import os
+
+# Idle torch threads sleep instead of spinning: on a shared 2-core machine spinning threads steal the cores from
+# MuJoCo's threads and from other processes (docs/learner.md, "Torch threads"). Set it yourself to override.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import argparse
+import dataclasses
+import datetime
+import importlib.util
+import random
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+
+from omninet_rl.checkpoints import CheckpointError, atomic_write, resolve_checkpoint, to_plain
+from omninet_rl.config import LOGGERS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
+from omninet_rl.estimator import OBS_VARIANTS
+
+DEFAULT_LOG_ROOT = Path("logs")
+
+EnvFactory = Callable[..., Any]
+"""``factory(task=, robot=, num_envs=, device=, seed=) -> env`` with the omninet_gym env contract."""
+
+
+@dataclasses.dataclass(frozen=True)
+class DistInfo:
+    """Where this process sits in a torchrun job (world_size 1 when not distributed)."""
+
+    device: str
+    """Torch device of this rank (``cuda:<LOCAL_RANK>`` under torchrun)."""
+    seed: int
+    """Seed of this rank: base seed + global rank, so ranks explore differently."""
+    rank: int
+    """Global rank; only rank 0 writes logs and checkpoints."""
+    local_rank: int
+    """Rank on this node (selects the GPU)."""
+    world_size: int
+    """Number of processes."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The CLI; every flag documented (``python train.py --help``)."""
+    p = argparse.ArgumentParser(
+        description="Train an OmniNet policy (PPO + concurrent height estimator, paper eq. 4) on rsl-rl.",
+        epilog="Logs: logs/<task>-<robot>/<timestamp>_<name>/ (config.yaml, TensorBoard, model_<it>.pt, exported/). "
+        "Multi-GPU: torchrun --nproc_per_node=G train.py ... --device cuda (one env per rank, seed+rank).",
+    )
+    p.add_argument("--task", choices=TASKS, default="jump", help="jump (paper) or trot (the gait-switch partner)")
+    p.add_argument("--robot", choices=ROBOTS, default="go2", help="robot model")
+    p.add_argument("--num-envs", type=int, default=None, metavar="N",
+                   help="parallel envs per process (default: from the preset, paper 4096, cpu 1024)")
+    p.add_argument("--max-iterations", type=int, default=None, metavar="K",
+                   help="PPO iterations to run in this invocation; with --resume, iterations added after the "
+                   "checkpoint (default: from the preset, paper 5000, cpu 1500)")
+    p.add_argument("--device", default=None,
+                   help="cpu | cuda | cuda:<i> for env and learner (default: cuda if available, else cpu); "
+                   "under torchrun it must be cuda and becomes cuda:<LOCAL_RANK>")
+    p.add_argument("--seed", type=int, default=None, metavar="S", help="base seed (default 1); rank r uses S+r")
+    p.add_argument("--resume", default=None, metavar="PATH|latest",
+                   help="continue from a checkpoint file, a run folder (its last checkpoint) or 'latest' (the newest "
+                   "checkpoint of this task-robot); restores weights, optimizer, normalisers, learning rate and "
+                   "continues at the next iteration, in a new run folder")
+    p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME>")
+    p.add_argument("--logger", choices=LOGGERS, default="tensorboard",
+                   help="tensorboard (default) or wandb (needs `pip install wandb`; project from WANDB_PROJECT, "
+                   "default 'omninet')")
+    p.add_argument("--preset", choices=PRESETS, default=None,
+                   help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/learner.md), "
+                   "bf16 update (default: cpu on a CPU device, paper on CUDA)")
+    p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
+                   help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
+    return p
+
+
+def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | None = None) -> DistInfo:
+    """Per-rank device and seed from torchrun's WORLD_SIZE / RANK / LOCAL_RANK (rsl-rl reads the same vars).
+
+    rsl-rl requires ``device == f"cuda:{LOCAL_RANK}"`` and NCCL, so a distributed run must ask for CUDA.
+    """
+    env = os.environ if environ is None else environ
+    world_size = int(env.get("WORLD_SIZE", "1"))
+    if world_size <= 1:
+        return DistInfo(device=device, seed=seed, rank=0, local_rank=0, world_size=1)
+    rank, local_rank = int(env.get("RANK", "0")), int(env.get("LOCAL_RANK", "0"))
+    if not device.startswith("cuda"):
+        raise SystemExit(f"error: torchrun with WORLD_SIZE={world_size} needs --device cuda (rsl-rl uses NCCL), "
+                         f"got --device {device}")
+    if not 0 <= local_rank < world_size or not 0 <= rank < world_size:
+        raise SystemExit(f"error: bad torchrun ranks RANK={rank} LOCAL_RANK={local_rank} WORLD_SIZE={world_size}")
+    return DistInfo(device=f"cuda:{local_rank}", seed=seed + rank, rank=rank, local_rank=local_rank,
+                    world_size=world_size)
+
+
+def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int) -> Any:
+    """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``."""
+    import gymnasium as gym
+
+    import omninet_gym
+
+    return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed)
+
+
+def seed_everything(seed: int) -> None:
+    """Seed python, numpy and torch (the env gets its own ``seed`` argument)."""
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    torch.manual_seed(seed)
+
+
+def experiment_dir(log_root: str | os.PathLike, task: str, robot: str) -> Path:
+    """``<log_root>/<task>-<robot>``."""
+    return Path(log_root) / f"{task}-{robot}"
+
+
+def new_run_dir(log_root: str | os.PathLike, task: str, robot: str, run_name: str,
+                now: datetime.datetime | None = None) -> Path:
+    """A fresh ``<log_root>/<task>-<robot>/<YYYY-mm-dd_HH-MM-SS>_<name>`` (suffixed if it exists)."""
+    stamp = (now or datetime.datetime.now()).strftime("%Y-%m-%d_%H-%M-%S")
+    base = experiment_dir(log_root, task, robot) / (f"{stamp}_{run_name}" if run_name else stamp)
+    path, n = base, 1
+    while path.exists():
+        path, n = base.with_name(f"{base.name}-{n}"), n + 1
+    path.mkdir(parents=True)
+    return path
+
+
+def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
+    """TrainCfg from the preset and the flags given."""
+    device = args.device or ("cuda" if torch.cuda.is_available() else "cpu")
+    preset = args.preset or ("cpu" if device == "cpu" else "paper")
+    cfg = make_train_cfg(
+        preset,
+        task=args.task,
+        robot=args.robot,
+        num_envs=args.num_envs,
+        max_iterations=args.max_iterations,
+        device=device,
+        seed=args.seed,
+        run_name=args.run_name,
+        logger=args.logger,
+        obs_variant=args.obs_variant,
+        wandb_project=os.environ.get("WANDB_PROJECT"),
+    )
+    return cfg
+
+
+def write_config(path: Path, cfg: TrainCfg, runner: Any, env: Any, resume: Path | None, dist: DistInfo,
+                 argv: list[str]) -> None:
+    """``config.yaml``: everything resolved (train cfg, rsl-rl dict after obs-group resolution, env cfg)."""
+    doc = {
+        "command": ["train.py", *argv],
+        "train": cfg.to_dict(),
+        "rsl_rl": to_plain(runner.cfg),
+        "env": to_plain(getattr(env, "cfg", None)),
+        "resumed_from": str(resume) if resume else None,
+        "start_iteration": runner.current_learning_iteration,
+        "distributed": dataclasses.asdict(dist),
+        "versions": runner.metadata["versions"],
+    }
+    text = yaml.safe_dump(doc, sort_keys=False)
+    atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT_LOG_ROOT,
+         env_factory: EnvFactory | None = None) -> Path | None:
+    """Run training; returns the run folder (None on ranks other than 0). ``env_factory`` is for tests."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    cfg = resolve_cfg(args)
+    dist = resolve_distributed(cfg.device, cfg.seed)
+    cfg.device, cfg.seed = dist.device, dist.seed
+    if cfg.logger == "wandb" and importlib.util.find_spec("wandb") is None:
+        raise SystemExit("error: --logger wandb needs the wandb package (pip install wandb)")
+    if cfg.torch_threads:
+        torch.set_num_threads(cfg.torch_threads)
+
+    resume: Path | None = None
+    if args.resume:
+        try:
+            resume = resolve_checkpoint(args.resume, experiment_dir(log_root, cfg.task, cfg.robot))
+        except CheckpointError as e:
+            raise SystemExit(f"error: --resume {args.resume}: {e}") from None
+
+    from omninet_rl.adapter import OmniNetRunner  # imports rsl_rl; after argument errors are reported
+
+    seed_everything(cfg.seed)
+    factory = env_factory or make_gym_env
+    env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed)
+    try:
+        run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
+        runner = OmniNetRunner(env, cfg, log_dir=run_dir, device=cfg.device)
+        if resume is not None:
+            try:
+                runner.load(str(resume))
+            except CheckpointError as e:
+                raise SystemExit(f"error: cannot resume: {e}") from None
+        start = runner.current_learning_iteration
+        if run_dir is not None:
+            write_config(run_dir / "config.yaml", cfg, runner, env, resume, dist, argv)
+            print(
+                f"[omninet] {cfg.task}-{cfg.robot} | preset {cfg.preset} | obs variant {cfg.obs_variant} | "
+                f"{cfg.num_envs} envs x {dist.world_size} rank(s) | device {cfg.device} | "
+                f"iterations {start}..{start + cfg.max_iterations - 1}"
+                + (f" | resumed from {resume}" if resume else "")
+                + f"\n[omninet] logging to {run_dir}",
+                flush=True,
+            )
+        runner.learn(cfg.max_iterations, init_at_random_ep_len=cfg.init_at_random_ep_len)
+    finally:
+        env.close()
+    return run_dir
+
+
+if __name__ == "__main__":
+    main()
