@@ -21,6 +21,7 @@ import torch
 import omninet_gym  # noqa: F401  (registers the ids)
 from omninet_gym.env import single_threaded
 from omninet_gym.registry import make_env
+from omninet_gym.tasks import make_cfg
 
 
 def _other_load() -> float:
@@ -28,8 +29,10 @@ def _other_load() -> float:
     return os.getloadavg()[0]
 
 
-def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, warmup: int, seed: int) -> dict:
-    env = make_env(task, robot, num_envs=num_envs, seed=seed)
+def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, warmup: int, seed: int, cone: str) -> dict:
+    cfg = make_cfg(task, robot)
+    cfg.sim.cone = cone
+    env = make_env(task, robot, num_envs=num_envs, seed=seed, cfg=cfg)
     gen = torch.Generator().manual_seed(seed)
     c = env.cfg
     for _ in range(warmup):  # leave the spawn drop behind: robots standing, hopping, falling, resetting
@@ -93,9 +96,10 @@ def main() -> None:
     p.add_argument("--robot", default="go2")
     p.add_argument("--action-std", type=float, default=0.5, help="std of the random actions")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--cone", default="pyramidal", choices=["pyramidal", "elliptic"], help="friction cone")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     a = p.parse_args()
-    r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed)
+    r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed, a.cone)
     if a.json:
         print(json.dumps(r))
         return

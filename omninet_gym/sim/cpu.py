@@ -151,4 +151,4 @@ class CpuBackend(SimBackend):
         self._b.set_const()
 
     def close(self) -> None:
-        self._b = None  # type: ignore[assignment]
+        self._bound_views = None  # the Batch frees its threads and buffers when the backend is collected
