@@ -34,11 +34,12 @@ setup(
         "tensorboard>=2.14",
         "onnx>=1.17",
         "onnxscript>=0.2",
+        "onnxruntime>=1.20",  # play.py runs exported / shipped ONNX policies
+        "matplotlib>=3.8",  # evaluation plots
     ],
     extras_require={
-        "test": ["pytest>=8", "onnxruntime>=1.20", "ruff>=0.6", "matplotlib>=3.8"],
-        "viz": ["matplotlib>=3.8"],
-        "warp": ["mujoco-warp==4.0.0", "warp-lang==1.19.0"],
+        "test": ["pytest>=8", "ruff>=0.6"],
+        "video": ["imageio>=2.31", "imageio-ffmpeg>=0.5"],
     },
     classifiers=["Programming Language :: Python :: 3", "Topic :: Scientific/Engineering :: Artificial Intelligence"],
 )

@@ -1,0 +1,416 @@
+"""Watch and measure an OmniNet policy in MuJoCo: rerun recording, optional video, the paper's jump metrics.
+
+    python play.py --agent zero --rerun save zero.rrd --steps 200          # no policy needed
+    python play.py --checkpoint latest --height 0.66 --vx 1.0 --rerun serve  # web viewer on localhost:9090
+    python play.py --policy logs/jump-go2/<run>/exported/policy.onnx --script demo --rerun save demo.rrd
+    python play.py --controller --trot-checkpoint latest --script walk-jump   # trot <-> jump switching (Fig. 8)
+    python play.py --checkpoint latest --eval --trials 5                      # eval.json + eval.md + PNGs
+
+With ``--agent trained`` (the default) and neither ``--checkpoint`` nor ``--policy``, the policy shipped in the robot
+package (``robots/<robot>/policies/*.onnx`` + ``.json``) is used if there is one. Commands outside the ranges the
+policy was trained on run, with a warning that they are extrapolation. At the end the paper's jump metrics (success
+rate, apex, max speed, feet tuck, aerial time, distances, yaw, peak torques, estimator RMSE) are printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One part of a timed command script."""
+
+    label: str
+    """Shown in the status panel and the events log."""
+    duration_s: float
+    """How long this command is held."""
+    vx: float = 0.0
+    """Forward velocity [m/s]."""
+    vy: float = 0.0
+    """Lateral velocity [m/s]."""
+    yaw_rate: float = 0.0
+    """Yaw rate [rad/s]."""
+    height: float = 0.32
+    """Height command [m]; below the jump threshold (0.38) it is the stand/trot command."""
+
+    def array(self) -> np.ndarray:
+        return np.array([self.vx, self.vy, self.yaw_rate, self.height], np.float64)
+
+
+STAND = 0.32
+YAW_270_RATE = round(np.deg2rad(270.0) / 0.8, 2)
+"""Yaw rate [rad/s] that turns 270 deg over ~0.8 s of take-off and flight (far outside the trained +-0.8 rad/s:
+the authors never trained yaw commands, omni_jump_facts §3.1, so this is always extrapolation)."""
+
+SCRIPTS: dict[str, tuple[Segment, ...]] = {
+    "demo": (
+        Segment("stand", 1.0),
+        Segment("forward jump", 2.0, vx=1.0, height=0.66),
+        Segment("stand", 1.0),
+        Segment("side jump", 2.0, vy=0.5, height=0.55),
+        Segment("stand", 1.0),
+        Segment("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
+        Segment("stand", 1.5),
+    ),
+    "forward": (Segment("stand", 1.0), Segment("forward jump", 3.0, vx=1.0, height=0.66), Segment("stand", 1.0)),
+    "up": (Segment("stand", 1.0), Segment("up jump 0.66", 2.0, height=0.66), Segment("stand", 1.0),
+           Segment("up jump 0.52", 2.0, height=0.52), Segment("stand", 1.0)),
+    "side": (Segment("stand", 1.0), Segment("side jump", 3.0, vy=0.5, height=0.55), Segment("stand", 1.0)),
+    "yaw270": (Segment("stand", 1.0), Segment("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
+               Segment("stand", 2.0)),
+    "walk-jump": (
+        Segment("trot", 2.0, vx=0.5),
+        Segment("walking jump", 1.0, vx=0.5, height=0.60),
+        Segment("trot", 2.0, vx=0.5),
+        Segment("walking jump", 1.0, vx=0.5, height=0.60),
+        Segment("trot", 2.0, vx=0.5),
+        Segment("stand", 1.0),
+    ),
+}
+"""Built-in ``--script`` sequences (the issue's stand, forward, side and 270 deg yaw jumps; Fig. 8's walk-jump)."""
+
+
+def load_script(spec: str) -> tuple[Segment, ...]:
+    """A built-in script name or a JSON file with a list of segment dicts ({label, duration_s, vx, ...})."""
+    if spec in SCRIPTS:
+        return SCRIPTS[spec]
+    path = Path(spec)
+    if path.suffix == ".json":
+        try:
+            items = json.loads(path.read_text())
+            return tuple(Segment(**d) for d in items)
+        except (OSError, json.JSONDecodeError, TypeError) as e:
+            raise ValueError(f"cannot read script {spec}: {e}") from e
+    raise ValueError(f"unknown script {spec!r}; built-in: {list(SCRIPTS)}, or a .json file of segments")
+
+
+class CommandSource:
+    """The user command at each control step: fixed, or a timed script."""
+
+    def __init__(self, fixed: np.ndarray | None = None, script: tuple[Segment, ...] = (), dt: float = 0.02):
+        self.fixed = fixed
+        self.script = script
+        self.bounds = np.cumsum([round(s.duration_s / dt) for s in script]) if script else np.zeros(0, int)
+
+    @property
+    def num_steps(self) -> int | None:
+        return int(self.bounds[-1]) if len(self.bounds) else None
+
+    def at(self, k: int) -> tuple[np.ndarray, str]:
+        """(command (4,), label) at step ``k`` (a script holds its last segment after it ends)."""
+        if self.fixed is not None:
+            return self.fixed, "command"
+        i = min(int(np.searchsorted(self.bounds, k, side="right")), len(self.script) - 1)
+        return self.script[i].array(), self.script[i].label
+
+
+# -- CLI --------------------------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    from omninet_rl.evaluate import add_eval_args
+
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0], epilog="docs/play.md has the details.",
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    src = p.add_argument_group("policy")
+    src.add_argument("--checkpoint", default=None, metavar="PATH|latest",
+                     help="checkpoint file (model_<it>.pt), run folder, or latest (newest under logs/<task>-<robot>)")
+    src.add_argument("--policy", default=None, metavar="X.onnx", help="exported ONNX policy (its JSON beside it)")
+    src.add_argument("--agent", default="trained", choices=("trained", "zero", "random"),
+                     help="trained (default), zero actions, or uniform random actions (checks an MDP, no policy)")
+    src.add_argument("--task", default="jump", choices=("jump", "trot"), help="env task and policy kind")
+    src.add_argument("--robot", default="go2", choices=("go2", "aliengo"))
+    src.add_argument("--log-root", default="logs", metavar="DIR", help="where --checkpoint latest looks (logs)")
+    cmd = p.add_argument_group("commands")
+    cmd.add_argument("--height", type=float, default=None, help="height command [m] (default: 0.66 jump, 0.32 trot)")
+    cmd.add_argument("--vx", type=float, default=None, help="forward velocity command [m/s] (default 0)")
+    cmd.add_argument("--vy", type=float, default=None, help="lateral velocity command [m/s] (default 0)")
+    cmd.add_argument("--yaw-rate", type=float, default=None, help="yaw-rate command [rad/s] (default 0)")
+    cmd.add_argument("--script", nargs="?", const="demo", default=None, metavar="NAME|FILE.json",
+                     help=f"timed command sequence instead of fixed commands: {', '.join(SCRIPTS)} "
+                     "(default demo: stand, forward jump, side jump, 270 deg yaw jump) or a JSON list of segments")
+    run = p.add_argument_group("run")
+    run.add_argument("--num-envs", type=int, default=1, metavar="N", help="robots simulated (default 1)")
+    run.add_argument("--steps", type=int, default=None, metavar="K",
+                     help="control steps at 50 Hz (default: the script's length, else 500)")
+    run.add_argument("--seed", type=int, default=7, help="env seed (default 7)")
+    run.add_argument("--terrain", default="flat", choices=("flat", "rough"))
+    run.add_argument("--controller", action="store_true",
+                     help="deploy-time controller: jump policy + trot policy + jump->stand state machine")
+    run.add_argument("--trot-policy", default=None, metavar="X.onnx", help="trot policy for --controller")
+    run.add_argument("--trot-checkpoint", default=None, metavar="PATH|latest", help="trot checkpoint for --controller")
+    out = p.add_argument_group("output")
+    out.add_argument("--rerun", nargs="+", default=None, metavar=("MODE", "PATH"),
+                     help="save PATH.rrd | spawn (native viewer) | serve (web viewer on localhost, headless machines)")
+    out.add_argument("--web-port", type=int, default=9090, help="--rerun serve: web viewer port (9090)")
+    out.add_argument("--grpc-port", type=int, default=9876, help="--rerun serve: data port (9876)")
+    out.add_argument("--serve-seconds", type=float, default=None, metavar="S",
+                     help="--rerun serve: keep serving S seconds after the run (default: until Ctrl-C)")
+    out.add_argument("--video", default=None, metavar="OUT.mp4|OUT.gif",
+                     help="MuJoCo offscreen video of env 0 (EGL or OSMesa; mp4 needs imageio + imageio-ffmpeg)")
+    out.add_argument("--eval", action="store_true",
+                     help="run the evaluation (K trials per command, eval.json + eval.md + PNGs) instead of playing")
+    add_eval_args(p)
+    return p
+
+
+def parse_rerun(values: list[str] | None) -> tuple[str | None, str | None]:
+    """``--rerun`` values -> (mode, path); raises ValueError with the usage."""
+    if not values:
+        return None, None
+    mode, rest = values[0], values[1:]
+    if mode == "save":
+        if len(rest) != 1:
+            raise ValueError("--rerun save needs exactly one file name: --rerun save run.rrd")
+        if not rest[0].endswith(".rrd"):
+            raise ValueError(f"--rerun save writes a .rrd file, got {rest[0]}")
+        return mode, rest[0]
+    if mode in ("spawn", "serve"):
+        if rest:
+            raise ValueError(f"--rerun {mode} takes no file name")
+        return mode, None
+    raise ValueError(f"unknown --rerun mode {mode!r}; use save PATH.rrd, spawn or serve")
+
+
+def fail(msg: str) -> int:
+    print(f"error: {msg}", file=sys.stderr)
+    return 2
+
+
+def resolve_trot(args: argparse.Namespace) -> Any | None:
+    """The trot policy of ``--controller``: flags, else a shipped one, else None (the jump policy stands)."""
+    from omninet_rl.policy import find_shipped, load_agent
+
+    if args.agent != "trained":
+        return load_agent(args.agent, seed=args.seed + 1)
+    if args.trot_policy or args.trot_checkpoint:
+        return load_agent("trained", robot=args.robot, task="trot", checkpoint=args.trot_checkpoint,
+                          policy=args.trot_policy, log_root=args.log_root)
+    if find_shipped(args.robot, "trot") is not None:
+        return load_agent("trained", robot=args.robot, task="trot")
+    return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse, build, run; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        rerun_mode, rerun_path = parse_rerun(args.rerun)
+    except ValueError as e:
+        return fail(str(e))
+    if args.num_envs < 1:
+        return fail("--num-envs must be >= 1")
+    if args.steps is not None and args.steps < 1:
+        return fail("--steps must be >= 1")
+    flags = {"vx": args.vx, "vy": args.vy, "yaw_rate": args.yaw_rate, "height": args.height}
+    if args.script is not None and any(v is not None for v in flags.values()):
+        return fail("pass either fixed command flags (--height/--vx/--vy/--yaw-rate) or --script, not both")
+    if args.controller and args.task != "jump":
+        return fail("--controller drives a jump policy (--task jump) and a trot policy (--trot-policy/--trot-checkpoint)")
+    if args.video:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported (below)
+
+    import torch
+
+    from omninet_rl.policy import PolicyError, load_agent
+
+    torch.set_num_threads(1)
+    try:
+        agent = load_agent(args.agent, robot=args.robot, task=args.task, checkpoint=args.checkpoint,
+                           policy=args.policy, seed=args.seed, log_root=args.log_root)
+        trot = resolve_trot(args) if args.controller else None
+    except PolicyError as e:
+        return fail(str(e))
+    if args.eval:
+        return run_eval(args, agent, trot, flags)
+    try:
+        return play(args, agent, trot, flags, rerun_mode, rerun_path)
+    except PolicyError as e:
+        return fail(str(e))
+
+
+def run_eval(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float | None]) -> int:
+    """``--eval``: the evaluation of :mod:`omninet_rl.evaluate` with this policy."""
+    from omninet_rl.evaluate import EvalCfg, EvalCommand, default_out, evaluate, parse_commands
+    from omninet_rl.policy import PolicyError
+
+    try:
+        if any(v is not None for v in flags.values()):
+            h = flags["height"] if flags["height"] is not None else 0.66
+            commands = [EvalCommand("custom", vx=flags["vx"] or 0.0, vy=flags["vy"] or 0.0,
+                                    yaw_rate=flags["yaw_rate"] or 0.0, height=h)]
+        else:
+            commands = parse_commands(args.commands)
+        cfg = EvalCfg(trials=args.trials, duration_s=args.duration, seed=args.eval_seed,
+                      randomize=not args.no_randomize, terrain=args.terrain, controller=args.controller,
+                      plots=not args.no_plots)
+        out = Path(args.out) if args.out else default_out(args.task, args.robot)
+        evaluate(agent, args.task, args.robot, commands, cfg, out, trot_agent=trot)
+    except (PolicyError, ValueError) as e:
+        return fail(str(e))
+    print(f"[play] evaluation written to {out}/eval.json, eval.md and PNGs")
+    return 0
+
+
+def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float | None], rerun_mode: str | None,
+         rerun_path: str | None) -> int:
+    """The play loop."""
+    from omninet_gym import make_cfg, make_env
+    from omninet_rl.controller import ControlLoop, DirectLoop
+    from omninet_rl.evaluate import CommandChecker, Trace, default_ranges, eval_env_cfg
+    from omninet_rl.policy import require_compatible, trained_ranges
+
+    env = make_env(args.task, args.robot, num_envs=args.num_envs, seed=args.seed,
+                   cfg=eval_env_cfg(args.task, args.robot, args.terrain, randomize=False))
+    try:
+        info = env.deployment_info()
+        require_compatible(agent, info, args.task)
+        if trot is not None:
+            require_compatible(trot, info, None, role="trot policy")
+        dt = env.step_dt
+        if args.script is not None:
+            try:
+                source = CommandSource(script=load_script(args.script), dt=dt)
+            except ValueError as e:
+                return fail(str(e))
+        else:
+            h = flags["height"] if flags["height"] is not None else (0.66 if args.task == "jump" else STAND)
+            source = CommandSource(np.array([flags["vx"] or 0.0, flags["vy"] or 0.0, flags["yaw_rate"] or 0.0, h]))
+        steps = args.steps or source.num_steps or 500
+        cc = make_cfg(args.task, args.robot).commands
+        checker = CommandChecker(trained_ranges(agent, default_ranges(args.task, args.robot)), cc.jump_min_height,
+                                 cc.stand_height)
+        if args.controller:
+            loop: Any = ControlLoop(env, agent, trot)
+            if trot is None:
+                print("[play] controller: no trot policy (--trot-policy/--trot-checkpoint, none shipped): the jump "
+                      "policy also stands and walks, with the stand height command")
+            if not agent.has_estimator:
+                print(f"[play] controller: agent {agent.name} has no estimator (NaN h_est): it never switches")
+        else:
+            loop = DirectLoop(env, agent)
+        viz = video = None
+        if rerun_mode:
+            from omninet_rl.viz import RerunLogger
+
+            viz = RerunLogger(env, rerun_mode, rerun_path, controller=args.controller, web_port=args.web_port,
+                              grpc_port=args.grpc_port)
+            if viz.url:
+                print(f"[play] rerun web viewer: {viz.url}", flush=True)
+        if args.video:
+            from omninet_rl.viz import VideoError, VideoRecorder
+
+            try:
+                video = VideoRecorder(env, args.video)
+            except VideoError as e:
+                return fail(f"--video: {e}")
+        print(f"[play] {agent.name} | {args.task}-{args.robot} | {args.num_envs} env(s) | {steps} steps "
+              f"({steps * dt:.1f} s) | terrain {args.terrain}" + (" | controller" if args.controller else ""),
+              flush=True)
+        trace = Trace(args.num_envs, dt)
+        active = np.ones(args.num_envs, bool)
+        terminations = 0
+        label = None
+        t0 = time.time()
+        for k in range(steps):
+            cmd, lab = source.at(k)
+            user = np.tile(cmd, (args.num_envs, 1))
+            new_msgs = checker.check(user, warn=False)
+            for m in new_msgs:
+                print(f"warning: {m}", file=sys.stderr, flush=True)
+            d = loop.act(user)
+            trace.record(env, d, user, active)
+            if viz is not None:
+                if lab != label:
+                    viz.set_step(k)
+                    viz.event(f"script: {lab} {np.round(cmd, 2).tolist()}")
+                viz.log_step(k, d, user, new_msgs)
+            label = lab
+            if video is not None:
+                video.add()
+            _, _, term, trunc, _ = env.step(d.actions)
+            done = (term | trunc).cpu().numpy()
+            if done.any():
+                ids = np.flatnonzero(done)
+                terminations += int(term.sum())
+                loop.reset(ids)
+                if viz is not None:
+                    viz.reset_trails(ids)
+                    viz.event(f"env(s) {ids.tolist()} {'terminated' if term.any() else 'truncated'}: new episode",
+                              level="WARN")
+        wall = time.time() - t0
+        print(f"[play] ran {steps} steps in {wall:.1f} s ({steps / max(wall, 1e-9):.0f} steps/s)")
+        print_metrics(trace, env, terminations, args.controller, agent)
+        if video is not None:
+            print(f"[play] video: {video.close()} ({video.frames} frames)")
+        if viz is not None:
+            viz.close()
+            if rerun_path:
+                print(f"[play] rerun recording: {rerun_path} (open with: rerun {rerun_path})")
+            if rerun_mode == "serve":
+                serve_forever(viz.url, args.serve_seconds)
+        return 0
+    finally:
+        env.close()
+
+
+def serve_forever(url: str | None, seconds: float | None) -> None:
+    """Keep the process (and with it the served recording) alive."""
+    print(f"[play] serving the recording at {url}" + (f" for {seconds:g} s" if seconds else " (Ctrl-C to stop)"),
+          flush=True)
+    end = time.time() + seconds if seconds else float("inf")
+    try:
+        while time.time() < end:
+            time.sleep(min(0.5, max(0.0, end - time.time())))
+    except KeyboardInterrupt:
+        pass
+
+
+def print_metrics(trace: Any, env: Any, terminations: int, controller: bool, agent: Any) -> dict[str, Any]:
+    """The paper's jump metrics of this run (each env is one trial), printed as a table; returned as a dict."""
+    from omninet_rl.evaluate import METRIC_LABELS, find_jumps, leg_length, summarize, torque_limits, trial_metrics
+
+    dt = env.step_dt
+    trials, jumps_all = [], []
+    for i in range(trace.num_envs):
+        tr = trace.env(i)
+        jumps = find_jumps(tr, i, dt, env.robot.body_length, leg_length(env.model))
+        jumps_all += jumps
+        trials.append(trial_metrics(tr, jumps, torque_limits(env.model)))
+    summary = summarize(trials)
+    n_succ = sum(j.success for j in jumps_all)
+    print(f"[play] jumps: {len(jumps_all)} ({n_succ} successful, ±0.04 m rule) over {trace.num_envs} env(s); "
+          f"terminations: {terminations}")
+    if controller:
+        sw = int(trace.arrays["switched"].sum())
+        nets = trace.arrays["net"]
+        changes = int((np.diff(nets, axis=0) != 0).sum()) if len(nets) > 1 else 0
+        print(f"[play] controller: {sw} jump->stand switches, {changes} policy changes (trot<->jump), "
+              f"{terminations} terminations")
+    keys = ["success_rate", "apex_height", "max_base_speed", "min_feet_height_body", "aerial_time",
+            "forward_distance", "lateral_distance", "jump_length_over_body", "yaw_per_jump_deg",
+            "peak_torque_hip", "peak_torque_thigh", "peak_torque_calf",
+            "peak_torque_ratio_hip", "peak_torque_ratio_thigh", "peak_torque_ratio_calf",
+            "estimator_rmse_height", "estimator_rmse_feet", "estimator_rmse_vel"]
+    width = max(len(METRIC_LABELS[k]) for k in keys)
+    for k in keys:
+        s = summary[k]
+        if s["mean"] is None:
+            val = "– (no jumps)" if k not in ("estimator_rmse_height", "estimator_rmse_feet", "estimator_rmse_vel") \
+                else f"– ({agent.name} has no estimator)"
+        else:
+            val = f"{s['mean']:.4f}" + (f" ± {s['std']:.4f} (n={s['n']})" if s["n"] and s["n"] > 1 else "")
+        print(f"  {METRIC_LABELS[k]:<{width}}  {val}")
+    return {"summary": summary, "jumps": [asdict(j) for j in jumps_all]}
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,44 @@
+"""TrainCfg: presets, validation, round trip, and the rsl-rl dict it produces."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+
+from omninet_rl.config import TrainCfg, make_train_cfg
+
+
+def test_presets():
+    paper, cpu = make_train_cfg("paper"), make_train_cfg("cpu")
+    assert (paper.num_envs, paper.max_iterations, paper.algorithm.use_mixed_precision) == (4096, 5000, False)
+    assert (cpu.num_envs, cpu.algorithm.use_mixed_precision) == (1024, True)
+    assert paper.algorithm.estimator_beta == 0.5 and paper.num_steps_per_env == 24
+    assert make_train_cfg("cpu", num_envs=64, seed=None).num_envs == 64  # None keeps the preset value
+
+
+def test_rsl_rl_dict_is_the_paper_architecture():
+    d = make_train_cfg("paper").to_rsl_rl()
+    assert d["obs_groups"]["critic"] == ["estimator_target", "policy", "height_scan"]
+    assert d["obs_groups"]["estimator"] == ["history"] and d["obs_groups"]["actor"] == ["policy"]
+    assert d["actor"]["hidden_dims"] == [512, 256, 128] and d["critic"]["hidden_dims"] == [512, 256, 128]
+    assert d["actor"]["estimator_hidden_dims"] == [258, 128] and d["actor"]["estimator_activation"] == "relu"
+    assert d["algorithm"]["class_name"] == "omninet_rl.adapter:EstimatorPPO"
+    assert d["algorithm"]["estimator_beta"] == 0.5 and d["algorithm"]["num_mini_batches"] == 4
+    assert yaml.safe_load(yaml.safe_dump(d)) == d  # plain data only
+
+
+def test_round_trip_and_validation():
+    cfg = make_train_cfg("cpu", obs_variant="only-vel")
+    assert TrainCfg.from_dict(cfg.to_dict()) == cfg
+    for bad, match in (({"robot": "spot"}, "unknown robot"), ({"obs_variant": "x"}, "obs_variant"),
+                       ({"num_envs": 0}, "num_envs")):
+        with pytest.raises(ValueError, match=match):
+            make_train_cfg("paper", **bad)
+    with pytest.raises(ValueError, match="unknown TrainCfg field"):
+        make_train_cfg("paper", betaa=1)
+    with pytest.raises(ValueError, match="unknown preset"):
+        make_train_cfg("gpu")
+    cfg = make_train_cfg("paper")
+    cfg.algorithm.estimator_beta = 1.5
+    with pytest.raises(ValueError, match="estimator_beta"):
+        cfg.validate()
