@@ -86,6 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=PRESETS, default=None,
                    help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/learner.md), "
                    "bf16 update (default: cpu on a CPU device, paper on CUDA)")
+    p.add_argument("--rewards", default=None, metavar="PRESET",
+                   help="env reward preset (omninet_gym.tasks.REWARD_PRESETS: paper, paper_flight, authors, trot; "
+                        "default: paper for jump, trot for trot)")
+    p.add_argument("--backend", choices=["cpu", "warp"], default=None,
+                   help="simulation backend: cpu (MuJoCo batch, default) or warp (MuJoCo Warp, for --device cuda)")
     p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
                    help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
     return p
@@ -110,13 +115,15 @@ def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | Non
                     world_size=world_size)
 
 
-def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int) -> Any:
+def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
+                 backend: str | None = None) -> Any:
     """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``."""
     import gymnasium as gym
 
     import omninet_gym
 
-    return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed)
+    return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
+                    backend=backend)
 
 
 def seed_everything(seed: int) -> None:
@@ -204,7 +211,8 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
 
     seed_everything(cfg.seed)
     factory = env_factory or make_gym_env
-    env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed)
+    env_kwargs = {k: v for k, v in (("rewards", args.rewards), ("backend", args.backend)) if v is not None}
+    env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed, **env_kwargs)
     try:
         run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
         runner = OmniNetRunner(env, cfg, log_dir=run_dir, device=cfg.device)

@@ -20,12 +20,15 @@ if TYPE_CHECKING:
 
 
 # -- task ---------------------------------------------------------------------------------------------
-def height_tracking(env: OmniJumpEnv, coef: float = 20.0, signal: str = "apex") -> torch.Tensor:
+def height_tracking(env: OmniJumpEnv, coef: float = 20.0, signal: str = "apex", flight_only: bool = False) -> torch.Tensor:
     """e^{-coef (z* - z)^2} for jump commands; z = the current flight's apex (``signal="apex"``, authors' code) or
-    the instantaneous base height (``"instant"``, the paper's literal formula)."""
+    the instantaneous base height (``"instant"``, the paper's literal formula); ``flight_only`` pays only while
+    airborne, so standing earns nothing from it."""
     z = env.jump.apex if signal == "apex" else env.state.base_height
-    r = torch.exp(-coef * (env.commands.command[:, 3] - z) ** 2)
-    return r * env.commands.is_jump
+    r = torch.exp(-coef * (env.commands.command[:, 3] - z) ** 2) * env.commands.is_jump
+    if flight_only:
+        r = r * (env.jump.in_flight & env.jump.mid_air)
+    return r
 
 
 def successful_jump(env: OmniJumpEnv) -> torch.Tensor:

@@ -71,6 +71,14 @@ class AuthorsJumpRewardsCfg(JumpRewardsCfg):
 
 
 @dataclass
+class FlightJumpRewardsCfg(JumpRewardsCfg):
+    """Table I with the height-tracking term paid only while airborne (option against the standing collapse)."""
+
+    height_tracking: RewardTerm = term(R.height_tracking, 1.0, flight_only=True)
+    """Task: e^{-20(z*-z)^2} on flight steps only: a stand earns nothing, every hop earns in proportion."""
+
+
+@dataclass
 class TrotRewardsCfg:
     """Trot task (paper III-D): Table I without the jump and height terms, plus the gait terms a trot needs."""
 
@@ -94,7 +102,12 @@ class TrotRewardsCfg:
     stand_still: RewardTerm = term(R.stand_still, -0.1)
 
 
-REWARD_PRESETS: dict[str, type] = {"paper": JumpRewardsCfg, "authors": AuthorsJumpRewardsCfg, "trot": TrotRewardsCfg}
+REWARD_PRESETS: dict[str, type] = {
+    "paper": JumpRewardsCfg,
+    "paper_flight": FlightJumpRewardsCfg,
+    "authors": AuthorsJumpRewardsCfg,
+    "trot": TrotRewardsCfg,
+}
 """Rewards configs by name."""
 
 
@@ -125,6 +138,7 @@ __all__ = [
     "REWARD_PRESETS",
     "TASKS",
     "AuthorsJumpRewardsCfg",
+    "FlightJumpRewardsCfg",
     "JumpRewardsCfg",
     "TerminationsCfg",
     "TrotRewardsCfg",

@@ -30,6 +30,8 @@ def fake_env(**over):
         body_contact_force=torch.tensor([[0.0] * 13, [0.0, 5.0, 0.0, 0.0, 0.0, 0.05, 3.0] + [0.0] * 6]),
     )
     jump = SimpleNamespace(
+        in_flight=torch.tensor([True, False]),
+        mid_air=torch.tensor([True, False]),
         apex=torch.tensor([0.60, 0.34]),
         success=torch.tensor([True, False]),
         phase=torch.tensor([int(Phase.FLIGHT_ASCENDING), int(Phase.STANCE)]),
@@ -65,6 +67,10 @@ def test_height_tracking():
     # env 0: apex 0.60 vs 0.65 -> e^{-20*0.0025}; env 1: stand command -> masked to 0
     close(R.height_tracking(env), [math.exp(-20 * 0.05**2), 0.0])
     close(R.height_tracking(env, signal="instant"), [math.exp(-20 * 0.15**2), 0.0])
+    env.commands.command[1, 3] = 0.5  # a jump command while standing: paid, unless flight_only
+    env.commands.is_jump = torch.tensor([True, True])
+    close(R.height_tracking(env), [math.exp(-20 * 0.05**2), math.exp(-20 * 0.16**2)])
+    close(R.height_tracking(env, flight_only=True), [math.exp(-20 * 0.05**2), 0.0])
 
 
 def test_successful_jump():
