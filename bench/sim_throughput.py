@@ -1,6 +1,7 @@
 """Env-step throughput vs raw physics on the same model and settings.
 
     python bench/sim_throughput.py --num-envs 4096 [--steps 50] [--task jump] [--robot go2] [--json]
+    python bench/sim_throughput.py --num-envs 4096 --backend warp --device cuda     # MuJoCo Warp on a GPU
 
 "full" times ``env.step`` (actions -> targets, physics, state read, jump bookkeeping, rewards, terminations,
 resets, observations). "raw" times the backend alone (targets -> physics, no reads) on the env's own
@@ -29,28 +30,39 @@ def _other_load() -> float:
     return os.getloadavg()[0]
 
 
-def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, warmup: int, seed: int, cone: str) -> dict:
+def _sync(device: torch.device) -> None:
+    """Wait for queued GPU work, so wall times cover it."""
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, warmup: int, seed: int, cone: str,
+        backend: str = "cpu", device: str = "cpu") -> dict:
     cfg = make_cfg(task, robot)
     cfg.sim.cone = cone
-    env = make_env(task, robot, num_envs=num_envs, seed=seed, cfg=cfg)
-    gen = torch.Generator().manual_seed(seed)
+    env = make_env(task, robot, num_envs=num_envs, seed=seed, cfg=cfg, backend=backend, device=device)
+    dev = env.device
+    gen = torch.Generator(device=dev).manual_seed(seed)
     c = env.cfg
     for _ in range(warmup):  # leave the spawn drop behind: robots standing, hopping, falling, resetting
-        env.step(action_std * torch.randn(num_envs, 12, generator=gen))
+        env.step(action_std * torch.randn(num_envs, 12, generator=gen, device=dev))
+    _sync(dev)
     full_wall = full_cpu = raw_wall = raw_cpu = 0.0
     delay = env.randomizer.delay_substeps if env.randomizer.uses_delay else None
     load0 = _other_load()
     for _ in range(steps):
-        a = action_std * torch.randn(num_envs, 12, generator=gen)
+        a = action_std * torch.randn(num_envs, 12, generator=gen, device=dev)
         # raw physics from the current states (the env steps again from the result: same regime)
         targets = env.default_joint_pos + c.actions.scale * a
         targets = torch.maximum(torch.minimum(targets, env.joint_range[:, 1]), env.joint_range[:, 0])
         w0, c0 = time.perf_counter(), time.process_time()
         env.backend.step(targets, c.sim.decimation, delay)
+        _sync(dev)
         raw_wall += time.perf_counter() - w0
         raw_cpu += time.process_time() - c0
         w0, c0 = time.perf_counter(), time.process_time()
         env.step(a)
+        _sync(dev)
         full_wall += time.perf_counter() - w0
         full_cpu += time.process_time() - c0
     # reward computation alone on the final states (issue: < 10 % of env.step)
@@ -60,6 +72,7 @@ def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, war
     w0 = time.perf_counter()
     for _ in range(reps):
         compute(env)
+    _sync(dev)
     reward_ms = 1e3 * (time.perf_counter() - w0) / reps
     env.reward_manager.episode_sums = sums
     env.close()
@@ -69,6 +82,8 @@ def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, war
         "task": task,
         "robot": robot,
         "cone": c.sim.cone,
+        "backend": c.backend,
+        "device": str(dev),
         "decimation": c.sim.decimation,
         "dt": c.sim.dt,
         "threads": env.backend.nthread if hasattr(env.backend, "nthread") else None,
@@ -97,14 +112,17 @@ def main() -> None:
     p.add_argument("--action-std", type=float, default=0.5, help="std of the random actions")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--cone", default="pyramidal", choices=["pyramidal", "elliptic"], help="friction cone")
+    p.add_argument("--backend", default="cpu", choices=["cpu", "warp"], help="simulation backend")
+    p.add_argument("--device", default="cpu", help="torch device of the env: cpu | cuda | cuda:<i>")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     a = p.parse_args()
-    r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed, a.cone)
+    r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed, a.cone, a.backend, a.device)
     if a.json:
         print(json.dumps(r))
         return
     print(
-        f"N={r['num_envs']} {r['task']}/{r['robot']} cone={r['cone']} threads={r['threads']}\n"
+        f"N={r['num_envs']} {r['task']}/{r['robot']} cone={r['cone']} threads={r['threads']} "
+        f"backend={r['backend']} device={r['device']}\n"
         f"  full env.step : {r['full_env_steps_per_s']:9.0f} env-steps/s  ({r['full_ms_per_step']:.1f} ms/step, "
         f"cpu {r['full_cpu_ms_per_step']:.1f} ms)\n"
         f"  raw physics   : {r['raw_env_steps_per_s']:9.0f} env-steps/s  ({r['raw_ms_per_step']:.1f} ms/step, "

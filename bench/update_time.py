@@ -156,7 +156,7 @@ def machine_info(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("--num-envs", type=int, default=4096, help="envs (paper: 4096)")
     p.add_argument("--steps", type=int, default=24, help="steps per env per iteration (paper: 24)")
     p.add_argument("--precision", nargs="+", choices=("fp32", "bf16"), default=["fp32", "bf16"])

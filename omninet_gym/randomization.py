@@ -53,7 +53,6 @@ class DomainRandomizer:
         c, b, n = self.cfg, self.backend, self.num_envs
         idx = b.index
         base = idx.base_body_id
-        changed = False
         if c.payload:
             self.payload = self._u((n,), *c.payload_range)
             mass = b.model_field("body_mass")
@@ -62,12 +61,10 @@ class DomainRandomizer:
             new_mass = (m0 + self.payload.cpu().double().numpy()).clip(0.5, None)
             mass[:, base] = new_mass
             inertia[:, base] = b.model.body_inertia[base][None, :] * (new_mass / m0)[:, None]
-            changed = True
         if c.com_shift:
             self.com_shift = self._u((n, 2), *c.com_shift_range)
             ipos = b.model_field("body_ipos")
             ipos[:, base, :2] = b.model.body_ipos[base, :2][None, :] + self.com_shift.cpu().double().numpy()
-            changed = True
         if c.friction:
             self.friction = self._u((n,), *c.friction_range)
             fr = b.model_field("geom_friction")
@@ -83,8 +80,7 @@ class DomainRandomizer:
         if c.joint_friction:
             loss = b.model_field("dof_frictionloss")
             loss[:, 6:] = self._u((n, 1), *c.joint_friction_range).cpu().double().numpy()
-        if changed:
-            b.commit_model_fields()
+        b.commit_model_fields()
 
     def resample_episode(self, env_ids: torch.Tensor) -> None:
         """Per-episode draws (actuation delay) for ``env_ids``."""

@@ -20,7 +20,7 @@ import os
 import traceback
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import torch
 from rsl_rl.algorithms import PPO
@@ -98,7 +98,7 @@ class OmniNetVecEnv(VecEnv):
 
     def deployment_info(self) -> dict | None:
         fn = getattr(self.env, "deployment_info", None)
-        return fn() if callable(fn) else None
+        return cast("dict | None", fn()) if callable(fn) else None  # the env's optional deployment_info() -> dict
 
     def close(self) -> None:
         self.env.close()
@@ -114,6 +114,8 @@ class EstimatorActorModel(MLPModel):
     checkpoint's ``actor_state_dict``, gradient clipping, multi-GPU broadcast/all-reduce and export cover it.
     Each forward stores the estimate in :attr:`last_estimate` for :class:`EstimatorPPO`'s regression loss.
     """
+
+    estimate_index: torch.Tensor  # registered buffer (non-persistent), long [num_actor_estimates]
 
     def __init__(
         self,
@@ -241,6 +243,10 @@ class EstimatorPPO(PPO):
             )
         super().__init__(actor, critic, storage, **kwargs)
         self.estimator_beta = float(estimator_beta)
+
+    def get_policy(self) -> EstimatorActorModel:
+        """The (uncompiled) actor; ``__init__`` checked it is an :class:`EstimatorActorModel`."""
+        return cast(EstimatorActorModel, super().get_policy())
 
     def compute_loss(self, batch: Any, adapt_lr: bool = True) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """Loss of one mini-batch and its parts (detached); adapts the lr from the KL when ``adapt_lr``."""

@@ -19,7 +19,7 @@ import logging
 import os
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 from torch import nn
@@ -33,15 +33,27 @@ OUTPUT_NAMES = ("actions", "estimates")
 ONNX_NAME, TORCHSCRIPT_NAME, JSON_NAME = "policy.onnx", "policy.pt", "policy.json"
 
 
+def _in_features(net: nn.Sequential, name: str) -> int:
+    """Input width of ``net``, an MLP whose first layer is an ``nn.Linear``."""
+    first = net[0]
+    if not isinstance(first, nn.Linear):
+        raise TypeError(f"{name} must start with an nn.Linear layer, got {type(first).__name__}")
+    return int(first.in_features)
+
+
 class DeployPolicy(nn.Module):
     """Inference graph: estimator on the normalised history, actor MLP on [estimate[index], normalised o_t]."""
+
+    if TYPE_CHECKING:  # for the type checker only: torch.jit.script rejects the string annotation that
+        # `from __future__ import annotations` would leave in __annotations__ ('Unknown type annotation')
+        estimate_index: torch.Tensor  # registered buffer, long [number of estimates fed to the actor]
 
     def __init__(
         self,
         obs_normalizer: nn.Module,
         history_normalizer: nn.Module,
-        estimator: nn.Module,
-        actor_mlp: nn.Module,
+        estimator: nn.Sequential,
+        actor_mlp: nn.Sequential,
         output_head: nn.Module,
         estimate_index: list[int],
     ) -> None:
@@ -53,8 +65,8 @@ class DeployPolicy(nn.Module):
         self.output_head = output_head
         self.use_estimate = len(estimate_index) > 0
         self.register_buffer("estimate_index", torch.tensor(estimate_index, dtype=torch.long))
-        self.policy_dim = int(actor_mlp[0].in_features) - len(estimate_index)
-        self.history_dim = int(estimator[0].in_features)
+        self.policy_dim = _in_features(actor_mlp, "actor_mlp") - len(estimate_index)
+        self.history_dim = _in_features(estimator, "estimator")
 
     def forward(self, policy: torch.Tensor, history: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         estimates = self.estimator(self.history_normalizer(history))
@@ -161,7 +173,7 @@ def export_checkpoint(path: str | os.PathLike, out_dir: str | os.PathLike | None
 
 def main(argv: list[str] | None = None) -> int:
     """CLI: ``python -m omninet_rl.export CHECKPOINT [--out DIR]``."""
-    parser = argparse.ArgumentParser(prog="python -m omninet_rl.export", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m omninet_rl.export", description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument("checkpoint", help="model_<it>.pt written by train.py")
     parser.add_argument("--out", default=None, help="output folder (default: exported/ beside the checkpoint)")
     args = parser.parse_args(argv)

@@ -20,9 +20,12 @@ def make_backend(
 
         return CpuBackend(model, num_envs, device=device, nthread=nthread)
     if name == "warp":
-        raise NotImplementedError(
-            "the MuJoCo Warp backend is not part of this release yet; use backend='cpu' (see the GPU section of README)"
-        )
+        try:
+            from .warp import WarpBackend
+        except ImportError as e:  # mujoco-warp / warp-lang are an optional extra
+            raise ImportError(f"backend='warp' needs MuJoCo Warp ({e}): pip install omninet[warp]") from e
+
+        return WarpBackend(model, num_envs, device=device, nthread=nthread)
     raise ValueError(f"unknown backend {name!r}; valid backends: {list(BACKENDS)}")
 
 
