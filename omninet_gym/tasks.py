@@ -79,6 +79,15 @@ class FlightJumpRewardsCfg(JumpRewardsCfg):
 
 
 @dataclass
+class FlightLowPoseJumpRewardsCfg(FlightJumpRewardsCfg):
+    """``paper_flight`` with the ground pose term at the authors' effective per-joint weight (option)."""
+
+    joint_angle_landing: RewardTerm = term(R.joint_angle_landing, -0.02)
+    """Pose: sum |q - q^ground| at -0.02, the authors' six *_motion terms (facts §4.1: 6 x 0.02 = Table I's 0.12);
+    at -0.12 on the 12-joint sum a 0.5 rad crouch of thighs and calves costs as much as the whole height reward."""
+
+
+@dataclass
 class TrotRewardsCfg:
     """Trot task (paper III-D): Table I without the jump and height terms, plus the gait terms a trot needs."""
 
@@ -105,6 +114,7 @@ class TrotRewardsCfg:
 REWARD_PRESETS: dict[str, type] = {
     "paper": JumpRewardsCfg,
     "paper_flight": FlightJumpRewardsCfg,
+    "flight_lowpose": FlightLowPoseJumpRewardsCfg,
     "authors": AuthorsJumpRewardsCfg,
     "trot": TrotRewardsCfg,
 }
@@ -139,6 +149,7 @@ __all__ = [
     "TASKS",
     "AuthorsJumpRewardsCfg",
     "FlightJumpRewardsCfg",
+    "FlightLowPoseJumpRewardsCfg",
     "JumpRewardsCfg",
     "TerminationsCfg",
     "TrotRewardsCfg",

@@ -11,7 +11,7 @@ import torch
 from omninet_gym import Phase, make_env
 from omninet_gym import rewards as R
 from omninet_gym.config import reward_terms
-from omninet_gym.tasks import AuthorsJumpRewardsCfg, JumpRewardsCfg
+from omninet_gym.tasks import AuthorsJumpRewardsCfg, FlightLowPoseJumpRewardsCfg, JumpRewardsCfg
 
 
 def fake_env(**over):
@@ -138,6 +138,9 @@ def test_table_one_weights():
         "action_rate": -0.01,
         "joint_acc": -2.5e-7,
     }
+    f = reward_terms(FlightLowPoseJumpRewardsCfg())
+    assert f["height_tracking"].params == {"flight_only": True} and f["joint_angle_landing"].weight == -0.02
+    assert {k: t.weight for k, t in f.items() if k != "joint_angle_landing"} == {k: v for k, v in w.items() if k != "joint_angle_landing"}
     a = {k: t.weight for k, t in reward_terms(AuthorsJumpRewardsCfg()).items()}
     assert a["height_tracking"] == 2.0 and a["successful_jump"] == 40.0 and a["joint_torque"] == -1e-6
 

@@ -1,0 +1,84 @@
+"""Learning curves of training runs (TensorBoard events) as one PNG, plus the last values as a table.
+
+    python bench/learning_curves.py logs/jump-go2/<run> [<run> ...] --out docs/img/curves.png [--md]
+
+Plots, per run, against env steps: mean reward, episode length, jump success rate, apex at touch-down,
+aerial time, lin-vel tracking, estimator loss and action std.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # noqa: E402
+
+PANELS: tuple[tuple[str, str], ...] = (
+    ("Train/mean_reward", "mean episode return"),
+    ("Train/mean_episode_length", "episode length [steps]"),
+    ("Jump/success_rate", "success rate at touch-down"),
+    ("Jump/apex", "apex at touch-down [m]"),
+    ("Jump/aerial_time", "aerial time [s]"),
+    ("Episode_Reward/lin_vel_tracking", "lin-vel tracking reward"),
+    ("Loss/estimator", "estimator loss L_reg"),
+    ("Policy/mean_std", "action std"),
+)
+
+
+def load(run: Path) -> dict[str, list[tuple[int, float]]]:
+    """All scalar series of a run folder, by tag."""
+    acc = EventAccumulator(str(run), size_guidance={"scalars": 0})
+    acc.Reload()
+    return {tag: [(e.step, e.value) for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
+
+
+def _find(series: dict[str, list[tuple[int, float]]], tag: str) -> list[tuple[int, float]]:
+    if tag in series:
+        return series[tag]
+    short = tag.split("/")[-1]
+    for k, v in series.items():  # rsl-rl's tag names vary slightly between versions
+        if k.endswith(short):
+            return v
+    return []
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("runs", nargs="+", type=Path)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--steps-per-iteration", type=int, default=1024 * 24, help="env steps per iteration (x axis)")
+    ap.add_argument("--md", action="store_true", help="print the last values as a markdown table")
+    a = ap.parse_args()
+    data = {r.name: load(r) for r in a.runs}
+    fig, axes = plt.subplots(2, 4, figsize=(18, 7))
+    for ax, (tag, title) in zip(axes.flat, PANELS):
+        for name, series in data.items():
+            pts = _find(series, tag)
+            if pts:
+                ax.plot([s * a.steps_per_iteration / 1e6 for s, _ in pts], [v for _, v in pts], label=name)
+        ax.set_title(title)
+        ax.set_xlabel("env steps [M]")
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(a.out, dpi=90)
+    print(f"wrote {a.out}")
+    if a.md:
+        print("| run | iterations | " + " | ".join(t for _, t in PANELS) + " |")
+        print("|---|---|" + "---|" * len(PANELS))
+        for name, series in data.items():
+            last = []
+            for tag, _ in PANELS:
+                pts = _find(series, tag)
+                last.append(f"{pts[-1][1]:.3g}" if pts else "–")
+            its = max((p[-1][0] for t, p in series.items() if p and not t.endswith("/time")), default=0)
+            print(f"| {name} | {its} | " + " | ".join(last) + " |")
+
+
+if __name__ == "__main__":
+    main()
