@@ -110,6 +110,10 @@ class ObservationsCfg:
     """Scale of the joint velocities."""
     history_length: int = 20
     """Frames H in the estimator's history (paper: 20 -> 920 inputs)."""
+    estimator_xy: str = "spawn"
+    """Frame of the estimator target's base (x, y): ``spawn`` = world displacement from the episode's spawn point
+    (omni_jump_facts §9 #9); ``window`` = displacement over the history window, in the current heading frame (what
+    a 20-frame history can actually reveal; spawn-relative x, y grow with every step walked)."""
     scan_size: tuple[int, int] = (17, 11)
     """Height-scan points along body x and y (187 points, paper: 1.6 m x 1.0 m)."""
     scan_spacing: float = 0.1

@@ -116,6 +116,8 @@ class OmniJumpEnv(gym.Env):
         self.action = torch.zeros(n, 12, device=dev)
         self.last_action = torch.zeros(n, 12, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)
+        self.xy_history = torch.zeros(n, cfg.observations.history_length, 2, device=dev)
+        """Base (x, y) of the frames in the history window, oldest first (``estimator_xy="window"``)."""
         self.feet_air_time = torch.zeros(n, 4, device=dev)
         self.feet_air_time_at_contact = torch.zeros(n, 4, device=dev)
         self.common_step_counter = 0
@@ -308,6 +310,9 @@ class OmniJumpEnv(gym.Env):
         self.jump.reset(env_ids)
         self.episode_length_buf[env_ids] = 0
         self.spawn_xy[env_ids] = qpos[:, :2]
+        xy_hist = self.xy_history.clone()
+        xy_hist[env_ids] = qpos[:, None, :2].expand(-1, self.xy_history.shape[1], -1)
+        self.xy_history = xy_hist
         self.action[env_ids] = 0.0
         self.last_action[env_ids] = 0.0
         self.feet_air_time[env_ids] = 0.0
@@ -349,6 +354,7 @@ class OmniJumpEnv(gym.Env):
         frame = self._policy_frame()
         if push_history:
             history = self.history.push(frame)
+            self.xy_history = torch.cat([self.xy_history[:, 1:], self.state.base_pos[:, None, :2]], dim=1)
         else:
             self.history.buf = torch.cat([self.history.buf[:, :-1], frame[:, None]], dim=1)
             history = self.history.flat()
@@ -356,12 +362,20 @@ class OmniJumpEnv(gym.Env):
             {
                 "policy": frame,
                 "history": history,
-                "estimator_target": estimator_target(self.state, self.spawn_xy),
+                "estimator_target": self._estimator_target(),
                 "height_scan": self.height_scan(self.state, self.terrain),
             },
             batch_size=[self.num_envs],
             device=self.device,
         )
+
+    def _estimator_target(self) -> torch.Tensor:
+        mode = self.cfg.observations.estimator_xy
+        if mode == "spawn":
+            return estimator_target(self.state, self.spawn_xy)
+        if mode == "window":
+            return estimator_target(self.state, self.xy_history[:, 0], heading_frame=True)
+        raise ValueError(f"unknown observations.estimator_xy {mode!r}; valid: 'spawn', 'window'")
 
     # -- deployment ----------------------------------------------------------------------------------------
     def deployment_info(self) -> dict[str, Any]:
@@ -392,6 +406,7 @@ class OmniJumpEnv(gym.Env):
             "history_length": o.history_length,
             "history_order": "oldest first, current frame last",
             "estimate_layout": est,
+            "estimate_xy_frame": self.cfg.observations.estimator_xy,
             "command_names": list(COMMAND_NAMES),
             "command_ranges": self.commands.ranges().tolist(),
             "jump_min_height": self.cfg.commands.jump_min_height,

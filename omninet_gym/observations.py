@@ -70,9 +70,15 @@ def policy_obs(
     return obs.clamp(-cfg.clip, cfg.clip)
 
 
-def estimator_target(s: RobotState, spawn_xy: torch.Tensor) -> torch.Tensor:
-    """Ground truth (N, 10): base height, base (x, y) relative to the spawn point, 4 foot heights, body velocity."""
-    return torch.cat([s.base_height[:, None], s.base_pos[:, :2] - spawn_xy, s.foot_height, s.base_lin_vel_b], dim=-1)
+def estimator_target(s: RobotState, ref_xy: torch.Tensor, heading_frame: bool = False) -> torch.Tensor:
+    """Ground truth (N, 10): base height, base (x, y) relative to ``ref_xy`` (the spawn point, or the position at the
+    start of the history window with ``heading_frame`` rotating it into the current heading), 4 foot heights, body
+    velocity."""
+    xy = s.base_pos[:, :2] - ref_xy
+    if heading_frame:
+        c, si = torch.cos(s.yaw), torch.sin(s.yaw)
+        xy = torch.stack([c * xy[:, 0] + si * xy[:, 1], -si * xy[:, 0] + c * xy[:, 1]], dim=-1)
+    return torch.cat([s.base_height[:, None], xy, s.foot_height, s.base_lin_vel_b], dim=-1)
 
 
 class History:

@@ -115,3 +115,22 @@ def test_rough_height_scan_is_yaw_aligned():
         ground = 3.0 - dist
         expected = np.clip(0.6 - env.robot.nominal_height - ground, -1, 1) * 5
         assert float(scan[i, j]) == pytest.approx(expected, abs=5e-3)
+
+
+def test_estimator_xy_window_mode():
+    """``estimator_xy="window"``: (x, y) = displacement over the 20-frame window, in the current heading frame."""
+    from omninet_gym import make_cfg, make_env
+
+    cfg = make_cfg("jump", "go2", play=True)
+    cfg.observations.estimator_xy = "window"
+    env = make_env("jump", "go2", num_envs=2, cfg=cfg)
+    positions = [env.state.base_pos[:, :2].clone()]
+    g = torch.Generator().manual_seed(0)
+    for _ in range(30):
+        obs, *_ = env.step(0.3 * torch.randn(2, 12, generator=g))
+        positions.append(env.state.base_pos[:, :2].clone())
+    d = positions[-1] - positions[-20]
+    yaw = env.state.yaw
+    expected = torch.stack([torch.cos(yaw) * d[:, 0] + torch.sin(yaw) * d[:, 1], -torch.sin(yaw) * d[:, 0] + torch.cos(yaw) * d[:, 1]], 1)
+    torch.testing.assert_close(obs["estimator_target"][:, 1:3], expected, atol=1e-5, rtol=0)
+    assert env.deployment_info()["estimate_xy_frame"] == "window"
