@@ -91,6 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "default: paper for jump, trot for trot)")
     p.add_argument("--backend", choices=["cpu", "warp"], default=None,
                    help="simulation backend: cpu (MuJoCo batch, default) or warp (MuJoCo Warp, for --device cuda)")
+    p.add_argument("--estimator-xy", choices=["spawn", "window"], default=None,
+                   help="frame of the estimator's base x, y target: spawn (displacement from the spawn point, default) "
+                        "or window (displacement over the 20-frame history, heading frame); docs/env.md")
     p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
                    help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
     return p
@@ -116,14 +119,14 @@ def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | Non
 
 
 def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
-                 backend: str | None = None) -> Any:
+                 backend: str | None = None, estimator_xy: str | None = None) -> Any:
     """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``."""
     import gymnasium as gym
 
     import omninet_gym
 
     return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
-                    backend=backend)
+                    backend=backend, estimator_xy=estimator_xy)
 
 
 def seed_everything(seed: int) -> None:
@@ -212,6 +215,8 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     seed_everything(cfg.seed)
     factory = env_factory or make_gym_env
     env_kwargs = {k: v for k, v in (("rewards", args.rewards), ("backend", args.backend)) if v is not None}
+    if args.estimator_xy is not None:
+        env_kwargs["estimator_xy"] = args.estimator_xy
     env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed, **env_kwargs)
     try:
         run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None

@@ -24,7 +24,7 @@ TASK_IDS: dict[str, tuple[str, str, bool]] = {
 }
 """Registered ids -> (task, robot, play variant)."""
 
-_MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards")
+_MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards", "estimator_xy")
 
 
 def task_id(task: str, robot: str, play: bool = False) -> str:
@@ -50,9 +50,11 @@ def make_env(
     backend: str | None = None,
     terrain: str | None = None,
     rewards: str | None = None,
+    estimator_xy: str | None = None,
     **unknown: Any,
 ) -> OmniJumpEnv:
-    """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain`` and ``rewards`` override parts."""
+    """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain``, ``rewards`` and
+    ``estimator_xy`` override parts."""
     if unknown:
         raise TypeError(f"unknown arguments {sorted(unknown)}; valid: {list(_MAKE_KWARGS)}")
     if cfg is None:
@@ -63,6 +65,8 @@ def make_env(
         cfg = dataclasses.replace(cfg, backend=backend)
     if terrain is not None:
         cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, type=terrain))
+    if estimator_xy is not None:
+        cfg = dataclasses.replace(cfg, observations=dataclasses.replace(cfg.observations, estimator_xy=estimator_xy))
     return OmniJumpEnv(cfg, num_envs=num_envs, device=device, seed=seed)
 
 

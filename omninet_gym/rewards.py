@@ -31,6 +31,15 @@ def height_tracking(env: OmniJumpEnv, coef: float = 20.0, signal: str = "apex", 
     return r
 
 
+def upward_velocity(env: OmniJumpEnv, gravity: float = 9.81) -> torch.Tensor:
+    """Upward base speed for jump commands, capped at the take-off speed the commanded apex needs (shaping option,
+    not in Table I): sqrt(2 g (h_cmd - h_nominal))."""
+    h = env.commands.command[:, 3]
+    cap = torch.sqrt(2 * gravity * (h - env.robot.nominal_height).clamp_min(0.0))
+    vz = env.state.base_lin_vel_w[:, 2]
+    return torch.minimum(vz.clamp_min(0.0), cap) * env.commands.is_jump
+
+
 def successful_jump(env: OmniJumpEnv) -> torch.Tensor:
     """n_jump (eq. 5): 1 on the touch-down step of a jump whose apex is within +-0.04 m of the command."""
     return env.jump.success.float()

@@ -88,6 +88,14 @@ class FlightLowPoseJumpRewardsCfg(FlightJumpRewardsCfg):
 
 
 @dataclass
+class ShapedJumpRewardsCfg(FlightLowPoseJumpRewardsCfg):
+    """``flight_lowpose`` plus an upward-velocity bonus (shaping option against the standing collapse)."""
+
+    upward_velocity: RewardTerm = term(R.upward_velocity, 0.5)
+    """Shaping: upward base speed, capped at the take-off speed the commanded apex needs."""
+
+
+@dataclass
 class TrotRewardsCfg:
     """Trot task (paper III-D): Table I without the jump and height terms, plus the gait terms a trot needs."""
 
@@ -115,6 +123,7 @@ REWARD_PRESETS: dict[str, type] = {
     "paper": JumpRewardsCfg,
     "paper_flight": FlightJumpRewardsCfg,
     "flight_lowpose": FlightLowPoseJumpRewardsCfg,
+    "shaped": ShapedJumpRewardsCfg,
     "authors": AuthorsJumpRewardsCfg,
     "trot": TrotRewardsCfg,
 }
@@ -150,6 +159,7 @@ __all__ = [
     "AuthorsJumpRewardsCfg",
     "FlightJumpRewardsCfg",
     "FlightLowPoseJumpRewardsCfg",
+    "ShapedJumpRewardsCfg",
     "JumpRewardsCfg",
     "TerminationsCfg",
     "TrotRewardsCfg",

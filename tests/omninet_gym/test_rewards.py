@@ -113,6 +113,14 @@ def test_smoothness_terms():
     close(R.joint_acc(env), [12 * (1 / 0.02) ** 2, 0.0])
 
 
+def test_upward_velocity():
+    env = fake_env(robot=SimpleNamespace(nominal_height=0.34))
+    # env 0: v_z 0.2 below the cap sqrt(2 g 0.31) = 2.47; env 1: stand command -> 0
+    close(R.upward_velocity(env), [0.2, 0.0])
+    env.state.base_lin_vel_w[0, 2] = 5.0
+    close(R.upward_velocity(env), [math.sqrt(2 * 9.81 * 0.31), 0.0])
+
+
 def test_gait_terms():
     env = fake_env()
     close(R.feet_air_time(env, threshold=0.5), [0.2, 0.0])  # env 1 has no velocity command
