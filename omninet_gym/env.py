@@ -116,7 +116,7 @@ class OmniJumpEnv(gym.Env):
         self.action = torch.zeros(n, 12, device=dev)
         self.last_action = torch.zeros(n, 12, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)
-        self.xy_history = torch.zeros(n, cfg.observations.history_length, 2, device=dev)
+        self.xy_history = History(n, cfg.observations.history_length, 2, dev)
         """Base (x, y) of the frames in the history window, oldest first (``estimator_xy="window"``)."""
         self.feet_air_time = torch.zeros(n, 4, device=dev)
         self.feet_air_time_at_contact = torch.zeros(n, 4, device=dev)
@@ -202,7 +202,6 @@ class OmniJumpEnv(gym.Env):
             base_height=s.base_height,
             base_vel_z=s.base_lin_vel_w[:, 2],
             base_xy=s.base_pos[:, :2],
-            base_yaw=s.yaw,
             height_cmd=self.commands.command[:, 3],
             is_jump_cmd=self.commands.is_jump,
         )
@@ -310,9 +309,7 @@ class OmniJumpEnv(gym.Env):
         self.jump.reset(env_ids)
         self.episode_length_buf[env_ids] = 0
         self.spawn_xy[env_ids] = qpos[:, :2]
-        xy_hist = self.xy_history.clone()
-        xy_hist[env_ids] = qpos[:, None, :2].expand(-1, self.xy_history.shape[1], -1)
-        self.xy_history = xy_hist
+        self.xy_history.fill(env_ids, qpos[:, :2])
         self.action[env_ids] = 0.0
         self.last_action[env_ids] = 0.0
         self.feet_air_time[env_ids] = 0.0
@@ -322,13 +319,10 @@ class OmniJumpEnv(gym.Env):
         self.history.fill(env_ids, frame[env_ids])
 
     def _refresh_state(self, env_ids: torch.Tensor) -> None:
-        """Re-read the simulator state of ``env_ids`` after a reset or a state write."""
-        fresh = RobotState.from_sim(self.backend.state(), self.terrain)
-        for f in dataclasses.fields(fresh):
-            old, new = getattr(self.state, f.name), getattr(fresh, f.name)
-            merged = old.clone()
-            merged[env_ids] = new[env_ids]
-            setattr(self.state, f.name, merged)
+        """Re-read the simulator state after a reset or a state write of ``env_ids``. One full read: a reset
+        touches only its envs, so the others read back what they had (diverged envs were scrubbed, but they are
+        always among the reset ones)."""
+        self.state = RobotState.from_sim(self.backend.state(), self.terrain)
         pj = self.prev_joint_vel.clone()
         pj[env_ids] = self.state.joint_vel[env_ids]
         self.prev_joint_vel = pj
@@ -352,12 +346,13 @@ class OmniJumpEnv(gym.Env):
 
     def _compute_observations(self, push_history: bool = True) -> TensorDict:
         frame = self._policy_frame()
+        xy = self.state.base_pos[:, :2]
         if push_history:
             history = self.history.push(frame)
-            self.xy_history = torch.cat([self.xy_history[:, 1:], self.state.base_pos[:, None, :2]], dim=1)
-        else:
-            self.history.buf = torch.cat([self.history.buf[:, :-1], frame[:, None]], dim=1)
-            history = self.history.flat()
+            self.xy_history.push(xy)
+        else:  # same time step (a command or state write): the current frame changes, the window does not move
+            history = self.history.replace_last(frame)
+            self.xy_history.replace_last(xy)
         return TensorDict(
             {
                 "policy": frame,
@@ -374,7 +369,7 @@ class OmniJumpEnv(gym.Env):
         if mode == "spawn":
             return estimator_target(self.state, self.spawn_xy)
         if mode == "window":
-            return estimator_target(self.state, self.xy_history[:, 0], heading_frame=True)
+            return estimator_target(self.state, self.xy_history.buf[:, 0], heading_frame=True)
         raise ValueError(f"unknown observations.estimator_xy {mode!r}; valid: 'spawn', 'window'")
 
     # -- deployment ----------------------------------------------------------------------------------------

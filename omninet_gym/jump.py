@@ -61,22 +61,15 @@ class JumpTracker:
         """True on a touch-down step whose apex is within tolerance of the command."""
         self.apex = torch.full((n,), nominal_height, device=device)
         """Highest base height of the current flight (nominal height on the ground)."""
-        self.last_apex = torch.full((n,), nominal_height, device=device)
-        """Apex of the last completed flight."""
         self.air_time = torch.zeros(n, device=device)
         """Seconds since the current flight started (0 on the ground)."""
-        self.last_air_time = torch.zeros(n, device=device)
-        """Duration of the last completed flight [s]."""
         self.since_touchdown = torch.full((n,), 1e6, device=device)
         """Seconds since the last touch-down."""
         self.phase = torch.zeros(n, dtype=torch.long, device=device)
         self.takeoff_xy = torch.zeros(n, 2, device=device)
-        """Base position where the current/last flight started."""
-        self.takeoff_yaw = torch.zeros(n, device=device)
+        """Base position where the current/last flight started (world)."""
         self.jump_displacement = torch.zeros(n, 2, device=device)
         """World (x, y) base displacement of the last completed flight."""
-        self.jump_yaw = torch.zeros(n, device=device)
-        """Yaw change [rad] over the last completed flight."""
         self.num_jumps = torch.zeros(n, dtype=torch.long, device=device)
         """Touch-downs of jump commands this episode."""
         self.num_success = torch.zeros(n, dtype=torch.long, device=device)
@@ -95,13 +88,10 @@ class JumpTracker:
         ):
             t[env_ids] = False
         self.apex[env_ids] = self.nominal_height
-        self.last_apex[env_ids] = self.nominal_height
         self.air_time[env_ids] = 0.0
-        self.last_air_time[env_ids] = 0.0
         self.since_touchdown[env_ids] = 1e6
         self.phase[env_ids] = Phase.STANCE
         self.jump_displacement[env_ids] = 0.0
-        self.jump_yaw[env_ids] = 0.0
         self.num_jumps[env_ids] = 0
         self.num_success[env_ids] = 0
 
@@ -111,7 +101,6 @@ class JumpTracker:
         base_height: torch.Tensor,
         base_vel_z: torch.Tensor,
         base_xy: torch.Tensor,
-        base_yaw: torch.Tensor,
         height_cmd: torch.Tensor,
         is_jump_cmd: torch.Tensor,
     ) -> None:
@@ -130,7 +119,6 @@ class JumpTracker:
         self.mid_air = ~any_contact
         starting = self.mid_air & self.settled & ~self.in_flight
         self.takeoff_xy = torch.where(starting[:, None], base_xy, self.takeoff_xy)
-        self.takeoff_yaw = torch.where(starting, base_yaw, self.takeoff_yaw)
         self.in_flight |= self.mid_air & self.settled
         self.touchdown = self.in_flight & any_contact
         flying = self.in_flight & self.mid_air
@@ -140,11 +128,7 @@ class JumpTracker:
         self.success = td & is_jump_cmd & ((self.apex - height_cmd).abs() < c.success_tolerance)
         self.num_jumps += (td & is_jump_cmd).long()
         self.num_success += self.success.long()
-        self.last_apex = torch.where(td, self.apex, self.last_apex)
-        self.last_air_time = torch.where(td, self.air_time, self.last_air_time)
         self.jump_displacement = torch.where(td[:, None], base_xy - self.takeoff_xy, self.jump_displacement)
-        dyaw = torch.remainder(base_yaw - self.takeoff_yaw + torch.pi, 2 * torch.pi) - torch.pi
-        self.jump_yaw = torch.where(td, dyaw, self.jump_yaw)
         self.since_touchdown = torch.where(td, 0.0, self.since_touchdown + self.step_dt)
         # phases
         phase = torch.full_like(self.phase, int(Phase.STANCE))

@@ -41,7 +41,3 @@ def yaw_quat(yaw: torch.Tensor) -> torch.Tensor:
     zeros = torch.zeros_like(half)
     return torch.stack([torch.cos(half), zeros, zeros, torch.sin(half)], dim=-1)
 
-
-def wrap_to_pi(a: torch.Tensor) -> torch.Tensor:
-    """Wrap angles to (-pi, pi]."""
-    return torch.remainder(a + torch.pi, 2.0 * torch.pi) - torch.pi

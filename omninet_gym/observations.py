@@ -82,7 +82,7 @@ def estimator_target(s: RobotState, ref_xy: torch.Tensor, heading_frame: bool = 
 
 
 class History:
-    """The last H policy frames, oldest first, current last; flattened to (N, H * 46)."""
+    """The last H frames (policy obs, or any (N, dim) signal), oldest first, current last; flattened (N, H * dim)."""
 
     def __init__(self, num_envs: int, length: int, dim: int, device: torch.device):
         self.length = length
@@ -93,14 +93,16 @@ class History:
         self.buf = torch.cat([self.buf[:, 1:], frame[:, None, :]], dim=1)
         return self.buf.flatten(1)
 
+    def replace_last(self, frame: torch.Tensor) -> torch.Tensor:
+        """Overwrite the current (last) frame without moving the window; returns a new flattened tensor."""
+        self.buf = torch.cat([self.buf[:, :-1], frame[:, None, :]], dim=1)
+        return self.buf.flatten(1)
+
     def fill(self, env_ids: torch.Tensor, frame: torch.Tensor) -> None:
-        """Fill the whole window of ``env_ids`` with ``frame`` (n, 46) at an episode start."""
+        """Fill the whole window of ``env_ids`` with ``frame`` (n, dim) at an episode start."""
         buf = self.buf.clone()
         buf[env_ids] = frame[:, None, :].expand(-1, self.length, -1)
         self.buf = buf
-
-    def flat(self) -> torch.Tensor:
-        return self.buf.flatten(1)
 
 
 class HeightScan:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from omninet_robots import get_robot
 
 from . import rewards as R
-from .config import CommandsCfg, EnvCfg, RewardTerm, TerminationsCfg, term
+from .config import CommandsCfg, EnvCfg, RewardTerm, term
 
 TASKS: tuple[str, ...] = ("jump", "trot")
 """Task names."""
@@ -161,7 +161,6 @@ __all__ = [
     "FlightLowPoseJumpRewardsCfg",
     "JumpRewardsCfg",
     "ShapedJumpRewardsCfg",
-    "TerminationsCfg",
     "TrotRewardsCfg",
     "make_cfg",
 ]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-import torch
 
 import omninet_gym  # noqa: F401  (registers the ids)
 from omninet_gym import make_cfg, make_env
@@ -25,6 +24,3 @@ def quiet_env():
     yield env
     env.close()
 
-
-def zeros_action(env) -> torch.Tensor:
-    return torch.zeros(env.num_envs, 12)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import torch
 
-from .base import CONTACT_GROUPS, ModelIndex, SimBackend, SimState
+from .base import ModelIndex, SimBackend, SimState
 
 BACKENDS: tuple[str, ...] = ("cpu", "warp")
 """Backend names accepted by ``make_backend``."""
@@ -29,4 +29,4 @@ def make_backend(
     raise ValueError(f"unknown backend {name!r}; valid backends: {list(BACKENDS)}")
 
 
-__all__ = ["BACKENDS", "CONTACT_GROUPS", "ModelIndex", "SimBackend", "SimState", "make_backend"]
+__all__ = ["BACKENDS", "ModelIndex", "SimBackend", "SimState", "make_backend"]

@@ -14,9 +14,6 @@ import numpy as np
 import torch
 from omninet_robots import FOOT_NAMES, JOINT_NAMES, LEGS
 
-CONTACT_GROUPS: tuple[str, ...] = ("foot", "trunk", "hip", "thigh", "calf")
-"""Contact-sensor groups of the robot MJCF: 4 feet, the trunk (with head), 4 hips, 4 thighs, 4 calves."""
-
 
 @dataclass
 class SimState:

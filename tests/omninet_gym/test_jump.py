@@ -124,13 +124,12 @@ def test_tracker_synthetic_contacts():
     hz = [0.34, 0.34, 0.40, 0.50, 0.55, 0.45, 0.35, 0.34]
     vz = [0.0, 0.0, 1.0, 1.0, 0.1, -1.0, -1.0, 0.0]
     out = []
-    for f, h, v in zip(seq, hz, vz):
+    for k, (f, h, v) in enumerate(zip(seq, hz, vz)):
         tr.update(
             f,
             torch.tensor([h]),
             torch.tensor([v]),
-            torch.zeros(1, 2),
-            torch.zeros(1),
+            torch.tensor([[0.1 * k, 0.0]]),  # the base moves 0.1 m in x per step
             torch.tensor([0.55]),
             torch.tensor([True]),
         )
@@ -141,6 +140,8 @@ def test_tracker_synthetic_contacts():
     assert out[6][2] == pytest.approx(0.55) and bool(tr.success[0]) is False  # success only on the touch-down step
     assert out[3][3] == Phase.FLIGHT_ASCENDING and out[5][3] == Phase.FLIGHT_DESCENDING and out[6][3] == Phase.LANDING
     assert tr.num_jumps[0] == 1 and tr.num_success[0] == 1
+    # the flight starts on the first mid-air step (k=3) and ends at touch-down (k=6): 0.3 m
+    assert float(tr.jump_displacement[0, 0]) == pytest.approx(0.3) and float(tr.takeoff_xy[0, 0]) == pytest.approx(0.3)
 
 
 def test_pose_terms_switch_with_phase(hop):
