@@ -251,7 +251,7 @@ def run_eval(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, f
             commands = parse_commands(args.commands)
         cfg = EvalCfg(trials=args.trials, duration_s=args.duration, seed=args.eval_seed,
                       randomize=not args.no_randomize, terrain=args.terrain, controller=args.controller,
-                      plots=not args.no_plots)
+                      plots=not args.no_plots, terminations=args.terminations)
         out = Path(args.out) if args.out else default_out(args.task, args.robot)
         evaluate(agent, args.task, args.robot, commands, cfg, out, trot_agent=trot)
     except (PolicyError, ValueError) as e:

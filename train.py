@@ -94,6 +94,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--estimator-xy", choices=["spawn", "window"], default=None,
                    help="frame of the estimator's base x, y target: spawn (displacement from the spawn point, default) "
                         "or window (displacement over the 20-frame history, heading frame); docs/env.md")
+    p.add_argument("--terminations", choices=["paper", "authors"], default=None,
+                   help="contact terminations: paper (trunk, hip, thigh, calf; default) or authors (calf contacts only "
+                        "penalised, as in the authors' release)")
+    p.add_argument("--commands", choices=["full", "in_place"], default=None,
+                   help="command stage: full (omnidirectional, default) or in_place (heights only; a first curriculum "
+                        "stage, continue with --resume and full)")
+    p.add_argument("--warm-start", choices=["none", "demos"], default="none",
+                   help="demos: clone scripted hops into actor, estimator and critic before PPO (omninet_rl.warmstart; "
+                        "ignored with --resume)")
     p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
                    help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
     return p
@@ -119,14 +128,15 @@ def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | Non
 
 
 def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
-                 backend: str | None = None, estimator_xy: str | None = None) -> Any:
+                 backend: str | None = None, estimator_xy: str | None = None, terminations: str | None = None,
+                 commands: str | None = None) -> Any:
     """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``."""
     import gymnasium as gym
 
     import omninet_gym
 
     return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
-                    backend=backend, estimator_xy=estimator_xy)
+                    backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands)
 
 
 def seed_everything(seed: int) -> None:
@@ -215,8 +225,9 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     seed_everything(cfg.seed)
     factory = env_factory or make_gym_env
     env_kwargs = {k: v for k, v in (("rewards", args.rewards), ("backend", args.backend)) if v is not None}
-    if args.estimator_xy is not None:
-        env_kwargs["estimator_xy"] = args.estimator_xy
+    for key in ("estimator_xy", "terminations", "commands"):
+        if getattr(args, key) is not None:
+            env_kwargs[key] = getattr(args, key)
     env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed, **env_kwargs)
     try:
         run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
@@ -226,8 +237,17 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
                 runner.load(str(resume))
             except CheckpointError as e:
                 raise SystemExit(f"error: cannot resume: {e}") from None
+        warm = None
+        if args.warm_start == "demos" and resume is None:
+            from omninet_rl.warmstart import warm_start
+
+            warm = warm_start(runner)
         start = runner.current_learning_iteration
         if run_dir is not None:
+            if warm is not None:  # the cloned policy itself, resumable with --resume <run>/model_warmstart.pt
+                text = yaml.safe_dump(to_plain(warm), sort_keys=False)
+                atomic_write(run_dir / "warm_start.yaml", lambda f: f.write(text.encode()))
+                runner.save(str(run_dir / "model_warmstart.pt"))
             write_config(run_dir / "config.yaml", cfg, runner, env, resume, dist, argv)
             print(
                 f"[omninet] {cfg.task}-{cfg.robot} | preset {cfg.preset} | obs variant {cfg.obs_variant} | "

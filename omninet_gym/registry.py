@@ -24,7 +24,15 @@ TASK_IDS: dict[str, tuple[str, str, bool]] = {
 }
 """Registered ids -> (task, robot, play variant)."""
 
-_MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards", "estimator_xy")
+_MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards", "estimator_xy", "terminations",
+                "commands")
+
+TERMINATION_SETS: dict[str, tuple[str, ...]] = {
+    "paper": ("trunk", "hip", "thigh", "calf"),
+    "authors": ("trunk", "hip", "thigh"),
+}
+"""Body groups whose ground contact ends an episode: the paper's list, or the authors' release (calf contacts
+only penalised by the collision term; omni_jump_facts §5.1)."""
 
 
 def task_id(task: str, robot: str, play: bool = False) -> str:
@@ -51,22 +59,30 @@ def make_env(
     terrain: str | None = None,
     rewards: str | None = None,
     estimator_xy: str | None = None,
+    terminations: str | None = None,
+    commands: str | None = None,
     **unknown: Any,
 ) -> OmniJumpEnv:
-    """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain``, ``rewards`` and
-    ``estimator_xy`` override parts."""
+    """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain``, ``rewards``,
+    ``estimator_xy``, ``terminations`` (a key of ``TERMINATION_SETS``) and ``commands`` (a command stage of
+    ``tasks.COMMAND_STAGES``) override parts."""
     if unknown:
         raise TypeError(f"unknown arguments {sorted(unknown)}; valid: {list(_MAKE_KWARGS)}")
     if cfg is None:
-        cfg = make_cfg(task, robot, rewards=rewards, play=play)
-    elif rewards is not None:
-        raise ValueError("pass either cfg or rewards, not both")
+        cfg = make_cfg(task, robot, rewards=rewards, play=play, commands=commands or "full")
+    elif rewards is not None or commands is not None:
+        raise ValueError("pass either cfg or rewards/commands, not both")
     if backend is not None:
         cfg = dataclasses.replace(cfg, backend=backend)
     if terrain is not None:
         cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, type=terrain))
     if estimator_xy is not None:
         cfg = dataclasses.replace(cfg, observations=dataclasses.replace(cfg.observations, estimator_xy=estimator_xy))
+    if terminations is not None:
+        if terminations not in TERMINATION_SETS:
+            raise ValueError(f"unknown terminations {terminations!r}; valid: {list(TERMINATION_SETS)}")
+        bodies = TERMINATION_SETS[terminations]
+        cfg = dataclasses.replace(cfg, terminations=dataclasses.replace(cfg.terminations, contact_bodies=bodies))
     return OmniJumpEnv(cfg, num_envs=num_envs, device=device, seed=seed)
 
 

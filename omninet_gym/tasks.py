@@ -88,6 +88,33 @@ class FlightLowPoseJumpRewardsCfg(FlightJumpRewardsCfg):
 
 
 @dataclass
+class FlightAuthorsPoseJumpRewardsCfg(FlightJumpRewardsCfg):
+    """``paper_flight`` with the joint-angle terms as the authors' release had them (option): no aerial or
+    pre-landing term, the ground term at -0.02 per joint. At Table I's -0.4 / -0.6 the two in-flight pose terms
+    cost more per flight than the height term pays, so a policy that already hops learns to hop lower."""
+
+    joint_angle_aerial: RewardTerm = term(R.joint_angle_aerial, 0.0)
+    """Not in the release."""
+    joint_angle_prelanding: RewardTerm = term(R.joint_angle_prelanding, 0.0)
+    """Not in the release."""
+    joint_angle_landing: RewardTerm = term(R.joint_angle_landing, -0.02)
+    """The authors' six *_motion terms (6 x 0.02), applied on the ground."""
+
+
+@dataclass
+class FlightAuthorsJumpRewardsCfg(AuthorsJumpRewardsCfg):
+    """The authors' released weights with the height term paid only in flight and without their two extras
+    (option): ``stand_still`` also penalises the crouch of an in-place jump, ``feet_air_time`` pays walking."""
+
+    height_tracking: RewardTerm = term(R.height_tracking, 2.0, flight_only=True)
+    """Task: e^{-20(z*-z)^2} at the authors' weight 2.0, on flight steps only."""
+    feet_air_time: RewardTerm = term(R.feet_air_time, 0.0)
+    """Off."""
+    stand_still: RewardTerm = term(R.stand_still, 0.0)
+    """Off."""
+
+
+@dataclass
 class ShapedJumpRewardsCfg(FlightLowPoseJumpRewardsCfg):
     """``flight_lowpose`` plus an upward-velocity bonus (shaping option against the standing collapse)."""
 
@@ -123,6 +150,8 @@ REWARD_PRESETS: dict[str, type] = {
     "paper": JumpRewardsCfg,
     "paper_flight": FlightJumpRewardsCfg,
     "flight_lowpose": FlightLowPoseJumpRewardsCfg,
+    "flight_authors_pose": FlightAuthorsPoseJumpRewardsCfg,
+    "flight_authors": FlightAuthorsJumpRewardsCfg,
     "shaped": ShapedJumpRewardsCfg,
     "authors": AuthorsJumpRewardsCfg,
     "trot": TrotRewardsCfg,
@@ -130,9 +159,15 @@ REWARD_PRESETS: dict[str, type] = {
 """Rewards configs by name."""
 
 
-def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None, play: bool = False) -> EnvCfg:
+COMMAND_STAGES: tuple[str, ...] = ("full", "in_place")
+"""Command stages: ``full`` (omnidirectional, the paper) or ``in_place`` (heights only: v = 0, yaw rate = 0; the
+first stage of the authors' fallback curriculum, omni_jump_facts §9 #21)."""
+
+
+def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None, play: bool = False,
+             commands: str = "full") -> EnvCfg:
     """The env config of ``task`` on ``robot`` (``rewards`` picks a preset of ``REWARD_PRESETS``; ``play``: a
-    single-env-friendly variant with long episodes and no randomisation)."""
+    single-env-friendly variant with long episodes and no randomisation; ``commands`` a ``COMMAND_STAGES`` entry)."""
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}; valid tasks: {list(TASKS)}")
     get_robot(robot)  # validates the name
@@ -140,9 +175,14 @@ def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None,
     if preset not in REWARD_PRESETS:
         raise ValueError(f"unknown rewards preset {preset!r}; valid: {list(REWARD_PRESETS)}")
     cfg = EnvCfg(task=task, robot=robot, rewards=REWARD_PRESETS[preset]())
+    if commands not in COMMAND_STAGES:
+        raise ValueError(f"unknown command stage {commands!r}; valid: {list(COMMAND_STAGES)}")
     if task == "trot":
         cfg.commands = CommandsCfg(stand_probability=1.0, min_speed=0.1)
         cfg.rewards.feet_air_time.params["threshold"] = 0.25
+    if commands == "in_place":
+        c = cfg.commands
+        c.lin_vel_x, c.lin_vel_y, c.yaw_rate = (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
     if play:
         cfg.terminations = dataclasses.replace(cfg.terminations, episode_length_s=3600.0)
         r = cfg.randomization
@@ -154,9 +194,12 @@ def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None,
 
 
 __all__ = [
+    "COMMAND_STAGES",
     "REWARD_PRESETS",
     "TASKS",
     "AuthorsJumpRewardsCfg",
+    "FlightAuthorsJumpRewardsCfg",
+    "FlightAuthorsPoseJumpRewardsCfg",
     "FlightJumpRewardsCfg",
     "FlightLowPoseJumpRewardsCfg",
     "JumpRewardsCfg",

@@ -114,6 +114,8 @@ class EvalCfg:
     """Apply the training domain randomisation (Table II) and initial-state noise, so trials differ."""
     terrain: str = "flat"
     """``flat`` or ``rough``."""
+    terminations: str = "paper"
+    """Contact set that ends a trial as a fall: ``paper`` (trunk, hip, thigh, calf) or ``authors`` (no calf)."""
     controller: bool = False
     """Run each trial through :class:`~omninet_rl.controller.ControlLoop` (jump -> stand switching)."""
     landing_window_s: float = 0.2
@@ -409,10 +411,12 @@ class CommandChecker:
         return new
 
 
-def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False) -> Any:
+def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False,
+                 terminations: str = "paper") -> Any:
     """The play config (long episodes, no command resampling) with wide command ranges (extrapolation is
     warned about, never clipped) and optionally the training randomisation."""
     from omninet_gym import make_cfg
+    from omninet_gym.registry import TERMINATION_SETS
 
     cfg = make_cfg(task, robot, play=True)
     if randomize:
@@ -422,6 +426,9 @@ def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool =
     c.yaw_rate, c.height = WIDE_COMMAND_RANGES["yaw_rate"], WIDE_COMMAND_RANGES["height"]
     c.height_levels = None
     cfg.terrain = dataclasses.replace(cfg.terrain, type=terrain)
+    if terminations not in TERMINATION_SETS:
+        raise ValueError(f"unknown terminations {terminations!r}; valid: {list(TERMINATION_SETS)}")
+    cfg.terminations = dataclasses.replace(cfg.terminations, contact_bodies=TERMINATION_SETS[terminations])
     return cfg
 
 
@@ -453,7 +460,7 @@ def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: 
     from omninet_gym import make_env
 
     env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed,
-                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize))
+                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations))
     try:
         require_compatible(agent, env.deployment_info(), task)
         if trot_agent is not None:
@@ -678,6 +685,8 @@ def add_eval_args(p: argparse.ArgumentParser) -> None:
                    help="env seed of the first command, +1 per command (default 10000; training uses 1 + rank)")
     p.add_argument("--no-randomize", action="store_true",
                    help="evaluate without the training domain randomisation (then all trials are identical)")
+    p.add_argument("--terminations", default="paper", choices=("paper", "authors"),
+                   help="contacts that count as a fall: paper (trunk, hip, thigh, calf; default) or authors (no calf)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNGs")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default eval/<task>-<robot>_<time>)")
 
@@ -716,7 +725,7 @@ def main(argv: list[str] | None = None) -> int:
                               policy=args.trot_policy, log_root=args.log_root)
         cfg = EvalCfg(trials=args.trials, duration_s=args.duration, seed=args.eval_seed,
                       randomize=not args.no_randomize, terrain=args.terrain, controller=args.controller,
-                      plots=not args.no_plots)
+                      plots=not args.no_plots, terminations=args.terminations)
         out = Path(args.out) if args.out else default_out(args.task, args.robot)
         evaluate(agent, args.task, args.robot, commands, cfg, out, trot_agent=trot)
     except (PolicyError, ValueError) as e:

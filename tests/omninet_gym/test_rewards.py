@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import pytest
 import torch
 
-from omninet_gym import Phase, make_env
+from omninet_gym import Phase, make_cfg, make_env
 from omninet_gym import rewards as R
 from omninet_gym.config import reward_terms
 from omninet_gym.tasks import AuthorsJumpRewardsCfg, FlightLowPoseJumpRewardsCfg, JumpRewardsCfg
@@ -151,6 +151,22 @@ def test_table_one_weights():
     assert {k: t.weight for k, t in f.items() if k != "joint_angle_landing"} == {k: v for k, v in w.items() if k != "joint_angle_landing"}
     a = {k: t.weight for k, t in reward_terms(AuthorsJumpRewardsCfg()).items()}
     assert a["height_tracking"] == 2.0 and a["successful_jump"] == 40.0 and a["joint_torque"] == -1e-6
+
+
+def test_option_presets_differ_from_table_one_only_where_documented():
+    from omninet_gym.tasks import REWARD_PRESETS, FlightAuthorsJumpRewardsCfg, FlightAuthorsPoseJumpRewardsCfg
+
+    p = {k: (t.weight, t.params) for k, t in reward_terms(JumpRewardsCfg()).items()}
+    ap = {k: (t.weight, t.params) for k, t in reward_terms(FlightAuthorsPoseJumpRewardsCfg()).items()}
+    changed = {k for k in p if ap[k] != p[k]}
+    assert changed == {"height_tracking", "joint_angle_aerial", "joint_angle_prelanding", "joint_angle_landing"}
+    assert ap["joint_angle_aerial"][0] == ap["joint_angle_prelanding"][0] == 0.0
+    fa = {k: t.weight for k, t in reward_terms(FlightAuthorsJumpRewardsCfg()).items()}
+    assert fa["height_tracking"] == 2.0 and fa["successful_jump"] == 40.0
+    assert fa["feet_air_time"] == fa["stand_still"] == 0.0
+    assert reward_terms(FlightAuthorsJumpRewardsCfg())["height_tracking"].params == {"flight_only": True}
+    for name in REWARD_PRESETS:  # every preset builds a config
+        make_cfg("trot" if name == "trot" else "jump", "go2", rewards=name)
 
 
 def test_manager_scales_by_dt_and_sums_episodes():

@@ -37,7 +37,7 @@ def train():
 def test_help_documents_every_flag(train):
     text = train.build_parser().format_help()
     for flag in ("--task", "--robot", "--num-envs", "--max-iterations", "--device", "--seed", "--resume",
-                 "--run-name", "--logger", "--preset", "--obs-variant"):
+                 "--run-name", "--logger", "--preset", "--obs-variant", "--warm-start", "--terminations", "--commands"):
         assert flag in text
     action_help = {a.dest: a.help for a in train.build_parser()._actions}
     assert all(action_help.values()), "every flag has a help text"
