@@ -111,6 +111,8 @@ def bench_one(args: argparse.Namespace, precision: str) -> dict[str, Any]:
     cfg = make_train_cfg("paper", num_envs=args.num_envs, device=args.device, task=args.task, robot=args.robot)
     cfg.num_steps_per_env = args.steps
     cfg.algorithm.use_mixed_precision = precision == "bf16"
+    cfg.algorithm.num_learning_epochs = args.epochs
+    cfg.algorithm.num_mini_batches = args.mini_batches
     torch.manual_seed(0)
     env = make_env(args.env, cfg)
     with contextlib.redirect_stdout(io.StringIO()):
@@ -130,6 +132,8 @@ def bench_one(args: argparse.Namespace, precision: str) -> dict[str, Any]:
     keep = slice(args.warmup, None)
     res: dict[str, Any] = {
         "precision": precision,
+        "epochs": args.epochs,
+        "mini_batches": args.mini_batches,
         "update_s": updates[keep],
         "update_min_s": min(updates[keep]),
         "update_median_s": statistics.median(updates[keep]),
@@ -162,6 +166,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--precision", nargs="+", choices=("fp32", "bf16"), default=["fp32", "bf16"])
     p.add_argument("--repeats", type=int, default=3, help="timed updates per precision")
     p.add_argument("--warmup", type=int, default=1, help="untimed updates first")
+    p.add_argument("--epochs", type=int, default=5, help="PPO epochs per update (paper/authors: 5)")
+    p.add_argument("--mini-batches", type=int, default=4, help="mini-batches per epoch (paper/authors: 4)")
     p.add_argument("--threads", type=int, default=None, help="torch.set_num_threads (default: torch's)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--env", choices=("synthetic", "real"), default="synthetic",
@@ -176,7 +182,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     load_before = os.getloadavg()
     results = [bench_one(args, prec) for prec in args.precision]
     out = {
-        "what": "EstimatorPPO.update() = 5 epochs x 4 mini-batches, paper networks",
+        "what": f"EstimatorPPO.update() = {args.epochs} epochs x {args.mini_batches} mini-batches, paper networks",
         "num_envs": args.num_envs,
         "steps_per_env": args.steps,
         "samples": args.num_envs * args.steps,
@@ -189,7 +195,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(f"{args.num_envs} envs x {args.steps} steps = {out['samples']} samples, {args.env} env, "
           f"{out['machine']['torch_threads']} torch threads, load {load_before[0]:.2f} -> {out['loadavg_after'][0]:.2f}")
     for r in results:
-        line = (f"  {r['precision']}: update min {r['update_min_s']:.2f} s / median {r['update_median_s']:.2f} s, "
+        line = (f"  {r['precision']} {r['epochs']}x{r['mini_batches']}: update min {r['update_min_s']:.2f} s / median {r['update_median_s']:.2f} s, "
                 f"inference {r['inference_median_s']:.2f} s")
         if "simulation_median_s" in r:
             line += f", simulation {r['simulation_median_s']:.2f} s"

@@ -241,8 +241,15 @@ class OmniJumpEnv(gym.Env):
 
     @single_threaded
     def set_commands(self, command: Any, env_ids: torch.Tensor | None = None) -> None:
-        """Set [v_x, v_y, yaw_rate, height] for ``env_ids`` (all if None); see ``CommandManager.set``."""
+        """Set [v_x, v_y, yaw_rate, height] for ``env_ids`` (all if None); see ``CommandManager.set``.
+
+        Envs at the start of an episode (no step yet) get their whole history window refilled with the new frame,
+        as a reset would have: otherwise the estimator's first 20 frames carry the command drawn at the reset."""
         self.commands.set(command, env_ids)
+        ids = torch.arange(self.num_envs, device=self.device) if env_ids is None else env_ids.to(self.device)
+        fresh = ids[self.episode_length_buf[ids] == 0]
+        if fresh.numel():
+            self.history.fill(fresh, self._policy_frame()[fresh])
         self._obs = self._compute_observations(push_history=False)
 
     def close(self) -> None:

@@ -137,6 +137,20 @@ def test_commands_set_and_clip(small_env):
         small_env.set_commands(torch.tensor([float("nan"), 0, 0, 0.5]))
 
 
+def test_commands_at_episode_start_refill_the_history(small_env):
+    """A command set before the first step replaces the reset's drawn command in every history frame; later it
+    only enters the current frame."""
+    env = small_env
+    env.reset()
+    env.set_commands(torch.tensor([0.0, 0.0, 0.0, 0.6]))
+    hist = env.get_observations()["history"].view(4, -1, 46)
+    assert torch.allclose(hist[:, :, 9], torch.full((4, hist.shape[1]), 1.2))
+    env.step(torch.zeros(4, 12))
+    env.set_commands(torch.tensor([0.0, 0.0, 0.0, 0.5]))
+    hist = env.get_observations()["history"].view(4, -1, 46)
+    assert torch.allclose(hist[:, -1, 9], torch.full((4,), 1.0)) and torch.allclose(hist[:, -2, 9], torch.full((4,), 1.2))
+
+
 def test_command_sampling_ranges():
     env = make_env("jump", "go2", num_envs=512, seed=0)
     c = env.commands.command
