@@ -224,10 +224,8 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
 
     seed_everything(cfg.seed)
     factory = env_factory or make_gym_env
-    env_kwargs = {k: v for k, v in (("rewards", args.rewards), ("backend", args.backend)) if v is not None}
-    for key in ("estimator_xy", "terminations", "commands"):
-        if getattr(args, key) is not None:
-            env_kwargs[key] = getattr(args, key)
+    env_kwargs = {k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands")
+                  if getattr(args, k) is not None}
     env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed, **env_kwargs)
     try:
         run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None

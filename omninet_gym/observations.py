@@ -46,6 +46,19 @@ def layout_slices(layout: tuple[tuple, ...]) -> dict[str, tuple[int, int]]:
     return out
 
 
+def command_obs(command: torch.Tensor, cfg: ObservationsCfg) -> torch.Tensor:
+    """The command columns of o_t (N, 4): v_xy^cmd x2, w_yaw^cmd x0.25, h^cmd x2."""
+    return torch.cat(
+        [command[:, 0:2] * cfg.lin_vel_cmd_scale, command[:, 2:3] * cfg.yaw_rate_cmd_scale,
+         command[:, 3:4] * cfg.height_cmd_scale],
+        dim=-1,
+    )
+
+
+COMMAND_COLUMNS = slice(layout_slices(POLICY_LAYOUT)["lin_vel_cmd"][0], layout_slices(POLICY_LAYOUT)["height_cmd"][1])
+"""Columns of o_t that ``command_obs`` fills."""
+
+
 def policy_obs(
     s: RobotState,
     command: torch.Tensor,
@@ -58,9 +71,7 @@ def policy_obs(
         [
             s.base_ang_vel_b * cfg.ang_vel_scale,
             s.projected_gravity,
-            command[:, 0:2] * cfg.lin_vel_cmd_scale,
-            command[:, 2:3] * cfg.yaw_rate_cmd_scale,
-            command[:, 3:4] * cfg.height_cmd_scale,
+            command_obs(command, cfg),
             s.joint_pos - default_joint_pos,
             s.joint_vel * cfg.joint_vel_scale,
             last_action,

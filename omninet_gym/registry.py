@@ -10,7 +10,7 @@ from omninet_robots import ROBOTS
 
 from .config import EnvCfg
 from .env import OmniJumpEnv
-from .tasks import TASKS, make_cfg
+from .tasks import TASKS, make_cfg, with_terminations
 
 TASK_IDS: dict[str, tuple[str, str, bool]] = {
     "OmniJump-Go2-v0": ("jump", "go2", False),
@@ -26,13 +26,6 @@ TASK_IDS: dict[str, tuple[str, str, bool]] = {
 
 _MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards", "estimator_xy", "terminations",
                 "commands")
-
-TERMINATION_SETS: dict[str, tuple[str, ...]] = {
-    "paper": ("trunk", "hip", "thigh", "calf"),
-    "authors": ("trunk", "hip", "thigh"),
-}
-"""Body groups whose ground contact ends an episode: the paper's list, or the authors' release (calf contacts
-only penalised by the collision term; omni_jump_facts §5.1)."""
 
 
 def task_id(task: str, robot: str, play: bool = False) -> str:
@@ -64,7 +57,7 @@ def make_env(
     **unknown: Any,
 ) -> OmniJumpEnv:
     """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain``, ``rewards``,
-    ``estimator_xy``, ``terminations`` (a key of ``TERMINATION_SETS``) and ``commands`` (a command stage of
+    ``estimator_xy``, ``terminations`` (a key of ``tasks.TERMINATION_SETS``) and ``commands`` (a command stage of
     ``tasks.COMMAND_STAGES``) override parts."""
     if unknown:
         raise TypeError(f"unknown arguments {sorted(unknown)}; valid: {list(_MAKE_KWARGS)}")
@@ -79,10 +72,7 @@ def make_env(
     if estimator_xy is not None:
         cfg = dataclasses.replace(cfg, observations=dataclasses.replace(cfg.observations, estimator_xy=estimator_xy))
     if terminations is not None:
-        if terminations not in TERMINATION_SETS:
-            raise ValueError(f"unknown terminations {terminations!r}; valid: {list(TERMINATION_SETS)}")
-        bodies = TERMINATION_SETS[terminations]
-        cfg = dataclasses.replace(cfg, terminations=dataclasses.replace(cfg.terminations, contact_bodies=bodies))
+        cfg = with_terminations(cfg, terminations)
     return OmniJumpEnv(cfg, num_envs=num_envs, device=device, seed=seed)
 
 

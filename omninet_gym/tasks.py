@@ -159,6 +159,22 @@ REWARD_PRESETS: dict[str, type] = {
 """Rewards configs by name."""
 
 
+TERMINATION_SETS: dict[str, tuple[str, ...]] = {
+    "paper": ("trunk", "hip", "thigh", "calf"),
+    "authors": ("trunk", "hip", "thigh"),
+}
+"""Body groups whose ground contact ends an episode: the paper's list, or the authors' release (calf contacts
+only penalised by the collision term; omni_jump_facts §5.1)."""
+
+
+def with_terminations(cfg: EnvCfg, name: str) -> EnvCfg:
+    """``cfg`` with the contact terminations of ``TERMINATION_SETS[name]``."""
+    if name not in TERMINATION_SETS:
+        raise ValueError(f"unknown terminations {name!r}; valid: {list(TERMINATION_SETS)}")
+    return dataclasses.replace(cfg, terminations=dataclasses.replace(cfg.terminations,
+                                                                     contact_bodies=TERMINATION_SETS[name]))
+
+
 COMMAND_STAGES: tuple[str, ...] = ("full", "in_place")
 """Command stages: ``full`` (omnidirectional, the paper) or ``in_place`` (heights only: v = 0, yaw rate = 0; the
 first stage of the authors' fallback curriculum, omni_jump_facts §9 #21)."""
@@ -197,6 +213,7 @@ __all__ = [
     "COMMAND_STAGES",
     "REWARD_PRESETS",
     "TASKS",
+    "TERMINATION_SETS",
     "AuthorsJumpRewardsCfg",
     "FlightAuthorsJumpRewardsCfg",
     "FlightAuthorsPoseJumpRewardsCfg",
@@ -206,4 +223,5 @@ __all__ = [
     "ShapedJumpRewardsCfg",
     "TrotRewardsCfg",
     "make_cfg",
+    "with_terminations",
 ]

@@ -16,7 +16,7 @@ from typing import cast
 import torch
 from tensordict import TensorDict
 
-from omninet_gym.observations import POLICY_DIM, POLICY_LAYOUT, layout_slices
+from omninet_gym.observations import COMMAND_COLUMNS, POLICY_DIM, command_obs
 
 PARAM_NAMES: tuple[str, ...] = (
     "crouch_thigh_f", "crouch_calf_f", "crouch_thigh_r", "crouch_calf_r",
@@ -97,10 +97,6 @@ def sample_params(cfg: DemoCfg, n: int, generator: torch.Generator) -> torch.Ten
     return lo + (hi - lo) * torch.rand(n, len(PARAM_NAMES), generator=generator)
 
 
-def _command_slices() -> dict[str, tuple[int, int]]:
-    return layout_slices(POLICY_LAYOUT)
-
-
 def collect_demos(
     env,
     cfg: DemoCfg,
@@ -137,7 +133,7 @@ def collect_demos(
             env.set_commands(command)
             obs = env.get_observations()
         label = hopper.actions()
-        frames.append(obs.clone())
+        frames.append(obs)  # the env returns fresh tensors every step
         labels.append(label)
         hop_id[t] = cur
         with torch.no_grad():
@@ -185,7 +181,7 @@ def collect_demos(
     kept_apex = apex[keep_hop]
     n_kept = keep_hop.sum(1)
     n_hops = torch.isfinite(apex).sum(1)
-    n_term = torch.stack(dones).sum(0)
+    n_term = dn.sum(0)
     w = keep_hop.float()
     per_env = {
         "apex": (torch.nan_to_num(apex) * w).sum(1) / n_kept.clamp_min(1),
@@ -209,20 +205,11 @@ def collect_demos(
 
 
 def _relabel(data: TensorDict, command: torch.Tensor, ocfg) -> None:
-    """Write ``command`` (M, 4) into the policy obs and every history frame of ``data`` (in place)."""
-    sl = _command_slices()
-    scaled = torch.cat(
-        [
-            command[:, 0:2] * ocfg.lin_vel_cmd_scale,
-            command[:, 2:3] * ocfg.yaw_rate_cmd_scale,
-            command[:, 3:4] * ocfg.height_cmd_scale,
-        ],
-        dim=-1,
-    )
-    a, b = sl["lin_vel_cmd"][0], sl["height_cmd"][1]
+    """Write ``command`` (M, 4) into the policy obs and every history frame of ``data`` (new tensors)."""
+    scaled = command_obs(command, ocfg)
     pol = data["policy"].clone()
-    pol[:, a:b] = scaled
-    data["policy"] = pol
+    pol[:, COMMAND_COLUMNS] = scaled
     hist = data["history"].clone().view(pol.shape[0], data["history"].shape[-1] // POLICY_DIM, POLICY_DIM)
-    hist[:, :, a:b] = scaled[:, None, :]
-    data["history"] = hist.reshape(pol.shape[0], data["history"].shape[-1])
+    hist[:, :, COMMAND_COLUMNS] = scaled[:, None, :]
+    data["policy"] = pol
+    data["history"] = hist.reshape(data["history"].shape)

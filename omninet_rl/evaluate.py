@@ -416,7 +416,7 @@ def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool =
     """The play config (long episodes, no command resampling) with wide command ranges (extrapolation is
     warned about, never clipped) and optionally the training randomisation."""
     from omninet_gym import make_cfg
-    from omninet_gym.registry import TERMINATION_SETS
+    from omninet_gym.tasks import with_terminations
 
     cfg = make_cfg(task, robot, play=True)
     if randomize:
@@ -426,10 +426,7 @@ def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool =
     c.yaw_rate, c.height = WIDE_COMMAND_RANGES["yaw_rate"], WIDE_COMMAND_RANGES["height"]
     c.height_levels = None
     cfg.terrain = dataclasses.replace(cfg.terrain, type=terrain)
-    if terminations not in TERMINATION_SETS:
-        raise ValueError(f"unknown terminations {terminations!r}; valid: {list(TERMINATION_SETS)}")
-    cfg.terminations = dataclasses.replace(cfg.terminations, contact_bodies=TERMINATION_SETS[terminations])
-    return cfg
+    return with_terminations(cfg, terminations)
 
 
 def default_ranges(task: str, robot: str) -> np.ndarray:

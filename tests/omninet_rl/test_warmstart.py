@@ -9,13 +9,12 @@ import torch
 
 from omninet_gym import make_cfg, make_env
 from omninet_gym.env import single_threaded
-from omninet_gym.observations import POLICY_DIM, POLICY_LAYOUT, layout_slices
+from omninet_gym.observations import COMMAND_COLUMNS as CMD
+from omninet_gym.observations import POLICY_DIM
 from omninet_rl.demos import PARAM_NAMES, DemoCfg, ScriptedHopper, collect_demos, sample_params
 from omninet_rl.warmstart import WarmStartCfg, clone, warm_start
 
 from .helpers import one_thread  # noqa: F401  (fixture)
-
-CMD = slice(layout_slices(POLICY_LAYOUT)["lin_vel_cmd"][0], layout_slices(POLICY_LAYOUT)["height_cmd"][1])
 
 
 @pytest.fixture
@@ -67,7 +66,10 @@ def test_collect_relabels_commands_with_the_achieved_hop(hop_env):
     assert stats["hops_kept"] > 0 and data.batch_size[0] == stats["samples"]
     h = data["policy"][:, CMD.stop - 1] / env.cfg.observations.height_cmd_scale
     lo, hi = env.cfg.commands.height
-    assert ((h >= lo - 1e-6) & (h <= hi + 1e-6)).all(), "relabelled heights lie in the command range"
+    assert ((h >= max(lo, DemoCfg().min_apex) - 1e-6) & (h <= hi + 1e-6)).all(), "kept apexes, in the command range"
+    assert len(torch.unique(h)) <= stats["hops_kept"], "one relabelled height per kept hop, held over its samples"
+    assert float(h.max()) == pytest.approx(min(stats["apex_max"], hi)), "the highest label is the highest kept apex"
+    assert not torch.isclose(h[:, None], env.commands.command[:, 3][None, :]).all(1).any(), "not the drawn command"
     hist = data["history"].view(-1, env.cfg.observations.history_length, POLICY_DIM)
     assert torch.equal(hist[:, :, CMD], data["policy"][:, None, CMD].expand_as(hist[:, :, CMD]))
     assert data["action"].shape == (data.batch_size[0], 12)
