@@ -34,6 +34,7 @@ import yaml
 from omninet_rl.checkpoints import CheckpointError, atomic_write, resolve_checkpoint, to_plain
 from omninet_rl.config import LOGGERS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.estimator import OBS_VARIANTS
+from omninet_robots import MOTORS
 
 DEFAULT_LOG_ROOT = Path("logs")
 
@@ -97,12 +98,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--terminations", choices=["paper", "authors"], default=None,
                    help="contact terminations: paper (trunk, hip, thigh, calf; default) or authors (calf contacts only "
                         "penalised, as in the authors' release)")
-    p.add_argument("--commands", choices=["full", "in_place"], default=None,
-                   help="command stage: full (omnidirectional, default) or in_place (heights only; a first curriculum "
-                        "stage, continue with --resume and full)")
+    p.add_argument("--commands", choices=["full", "in_place", "omni"], default=None,
+                   help="command stage: full (default ranges), in_place (heights only) or omni (wide ranges for long, "
+                        "side and turning jumps, with a command curriculum and an annealed take-off assist)")
+    p.add_argument("--motor", choices=list(MOTORS), default=None,
+                   help="motor model: dcmotor (torque falls linearly with joint speed, Unitree's limits; default) or "
+                        "ideal (full torque at any speed); recorded in checkpoints and exports")
+    p.add_argument("--allow-motor-change", action="store_true",
+                   help="with --resume: accept a checkpoint trained under another motor model (fine-tuning it onto "
+                        "this one); without it such a resume is refused")
     p.add_argument("--warm-start", choices=["none", "demos"], default="none",
                    help="demos: clone scripted hops into actor, estimator and critic before PPO (omninet_rl.warmstart; "
                         "ignored with --resume)")
+    p.add_argument("--init-policy", default=None, metavar="X.onnx|shipped",
+                   help="start from an exported policy's actor and estimator (a critic warm-up first); 'shipped' = the "
+                        "robot's shipped policy of the task (preset omni does this; ignored with --resume)")
     p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
                    help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
     return p
@@ -129,14 +139,35 @@ def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | Non
 
 def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
                  backend: str | None = None, estimator_xy: str | None = None, terminations: str | None = None,
-                 commands: str | None = None) -> Any:
+                 commands: str | None = None, motor: str | None = None) -> Any:
     """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``."""
     import gymnasium as gym
 
     import omninet_gym
 
     return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
-                    backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands)
+                    backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands,
+                    motor=motor)
+
+
+def start_from_policy(runner: Any, cfg: TrainCfg) -> dict:
+    """Load ``cfg.init_policy`` (an ONNX export, or ``shipped``) into the runner; schedule the critic warm-up."""
+    from omninet_rl.init_policy import init_from_onnx
+    from omninet_rl.policy import PolicyError, find_shipped
+
+    spec = cfg.init_policy
+    path = find_shipped(cfg.robot, cfg.task) if spec == "shipped" else Path(str(spec))
+    if path is None:
+        raise SystemExit(f"error: --init-policy shipped: no shipped {cfg.task} policy for {cfg.robot}")
+    try:
+        summary = init_from_onnx(runner, path, cfg.init_policy_std, cfg.init_policy_learning_rate)
+    except PolicyError as e:
+        raise SystemExit(f"error: {e}") from None
+    runner.alg.critic_warmup_updates = cfg.critic_warmup_iterations
+    summary["critic_warmup_iterations"] = cfg.critic_warmup_iterations
+    print(f"[omninet] started from {path} (actor + estimator; max |diff| vs ONNX {summary['max_abs_error']:.1e}); "
+          f"{cfg.critic_warmup_iterations} critic warm-up iterations", flush=True)
+    return summary
 
 
 def seed_everything(seed: int) -> None:
@@ -178,6 +209,7 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
         run_name=args.run_name,
         logger=args.logger,
         obs_variant=args.obs_variant,
+        init_policy=args.init_policy,
         wandb_project=os.environ.get("WANDB_PROJECT"),
     )
     return cfg
@@ -224,17 +256,24 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
 
     seed_everything(cfg.seed)
     factory = env_factory or make_gym_env
-    env_kwargs = {k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands")
-                  if getattr(args, k) is not None}
+    env_kwargs = dict(cfg.env_overrides)  # the preset's env options, then the flags given
+    env_kwargs.update({k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands",
+                                                      "motor") if getattr(args, k) is not None})
     env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed, **env_kwargs)
     try:
         run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
         runner = OmniNetRunner(env, cfg, log_dir=run_dir, device=cfg.device)
         if resume is not None:
             try:
-                runner.load(str(resume))
+                runner.load(str(resume), allow_motor_change=args.allow_motor_change)
             except CheckpointError as e:
                 raise SystemExit(f"error: cannot resume: {e}") from None
+        unwrapped = getattr(env, "unwrapped", env)
+        if resume is not None and hasattr(unwrapped, "set_training_step"):  # schedules continue where they stopped
+            unwrapped.set_training_step(runner.current_learning_iteration * cfg.num_steps_per_env)
+        init = None
+        if cfg.init_policy and resume is None:
+            init = start_from_policy(runner, cfg)
         warm = None
         if args.warm_start == "demos" and resume is None:
             from omninet_rl.warmstart import warm_start
@@ -242,6 +281,9 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
             warm = warm_start(runner)
         start = runner.current_learning_iteration
         if run_dir is not None:
+            if init is not None:
+                text = yaml.safe_dump(init, sort_keys=False)
+                atomic_write(run_dir / "init_policy.yaml", lambda f: f.write(text.encode()))
             if warm is not None:  # the cloned policy itself, resumable with --resume <run>/model_warmstart.pt
                 text = yaml.safe_dump(to_plain(warm), sort_keys=False)
                 atomic_write(run_dir / "warm_start.yaml", lambda f: f.write(text.encode()))

@@ -26,6 +26,8 @@ class CommandManager:
         self.resample_steps = max(1, round(cfg.resampling_time_s / step_dt))
         self._warned = False
         self.command[:, 3] = cfg.stand_height
+        self.scale = 1.0
+        """Factor on drawn v_x, v_y and yaw-rate commands (the command curriculum, ``omninet_gym.curriculum``)."""
 
     @property
     def is_jump(self) -> torch.Tensor:
@@ -44,9 +46,11 @@ class CommandManager:
         vx = self._uniform(n, *c.lin_vel_x)
         vy = self._uniform(n, *c.lin_vel_y)
         small = torch.hypot(vx, vy) <= c.min_speed
-        vx = torch.where(small, 0.0, vx)
-        vy = torch.where(small, 0.0, vy)
-        yaw = self._uniform(n, *c.yaw_rate)
+        if c.zero_velocity_probability > 0:
+            small |= self._uniform(n, 0, 1) < c.zero_velocity_probability
+        vx = torch.where(small, 0.0, vx) * self.scale
+        vy = torch.where(small, 0.0, vy) * self.scale
+        yaw = self._uniform(n, *c.yaw_rate) * self.scale
         if c.zero_yaw_probability > 0:
             yaw = torch.where(self._uniform(n, 0, 1) < c.zero_yaw_probability, 0.0, yaw)
         if c.height_levels:

@@ -68,6 +68,8 @@ class CommandsCfg:
     """Planar velocity commands with a norm at or below this are set to zero (in-place jumps)."""
     zero_yaw_probability: float = 0.0
     """Probability that the yaw-rate command is zero (straight jumps)."""
+    zero_velocity_probability: float = 0.0
+    """Probability that the planar velocity command is zero (in-place or pure turning jumps)."""
     height: tuple[float, float] = (0.45, 0.70)
     """Jump-height range [m] (base height at the apex) for jump commands."""
     height_levels: tuple[float, ...] | None = None
@@ -80,6 +82,22 @@ class CommandsCfg:
     """Height commands below this are stand/trot commands (authors' mask)."""
     clip_out_of_range: bool = True
     """``set_commands`` clips values outside the ranges (one warning) instead of raising."""
+
+
+@dataclass
+class CurriculumCfg:
+    """Schedules over training time (policy steps per env, ``env.common_step_counter``) that make omnidirectional
+    jumps emerge; both are off by default. A resumed run continues them where its checkpoint stopped."""
+
+    command_scale_start: float = 1.0
+    """Drawn v_x, v_y and yaw-rate commands are multiplied by a scale that starts here and grows linearly to 1."""
+    command_ramp_steps: int = 0
+    """Policy steps per env over which the command scale reaches 1 (0: always 1)."""
+    takeoff_assist: float = 0.0
+    """Fraction of jump lift-offs at which the base's planar velocity and yaw rate are set to the commanded ones,
+    so landings with every commanded momentum are experienced before the policy can produce it (take-off assist)."""
+    takeoff_assist_steps: int = 0
+    """Policy steps per env over which the assisted fraction falls linearly to 0 (the policy must end without it)."""
 
 
 @dataclass
@@ -171,7 +189,7 @@ class DomainRandCfg:
     com_shift_range: tuple[float, float] = (-0.05, 0.05)
     """CoM shift [m] (Table II)."""
     motor_strength: bool = True
-    """Scale kp and kd per env and joint."""
+    """Scale each motor's torque per env and joint (PD gains, and for ``dcmotor`` its whole torque-speed line)."""
     motor_strength_range: tuple[float, float] = (0.9, 1.1)
     """Motor strength factor (Table II)."""
     actuation_delay: bool = True
@@ -243,7 +261,11 @@ class EnvCfg:
     jump: JumpCfg = field(default_factory=JumpCfg)
     terminations: TerminationsCfg = field(default_factory=TerminationsCfg)
     randomization: DomainRandCfg = field(default_factory=DomainRandCfg)
+    curriculum: CurriculumCfg = field(default_factory=CurriculumCfg)
     pose_targets: Any = None
     """``omninet_gym.kinematics.IKTargetsCfg`` of the three joint-angle terms; None: the robot's defaults."""
+    motor: str = "dcmotor"
+    """Motor model (``omninet_robots.MOTORS``): ``dcmotor`` = torque falls linearly with joint speed to zero at the
+    no-load speed (Unitree's published limits); ``ideal`` = full peak torque at any speed. ``omninet_gym.motors``."""
     backend: str = "cpu"
     """Simulation backend: ``cpu`` (MuJoCo batch on native threads) or ``warp`` (MuJoCo Warp)."""

@@ -16,13 +16,15 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
-from omninet_robots import FOOT_NAMES, JOINT_NAMES, get_robot
+from omninet_robots import FOOT_NAMES, JOINT_NAMES, check_motor, get_robot
 from tensordict import TensorDict
 
 from . import terminations as T
 from .commands import COMMAND_NAMES, CommandManager
-from .config import EnvCfg
+from .config import CurriculumCfg, EnvCfg
+from .curriculum import assist_fraction, assist_velocity, command_scale
 from .jump import JumpTracker
+from .motors import motor_limits
 from .kinematics import IKTargetsCfg, phase_pose_targets
 from .observations import (
     ESTIMATE_LAYOUT,
@@ -92,6 +94,8 @@ class OmniJumpEnv(gym.Env):
         self.terrain = prepare_terrain(model, cfg.terrain, self.device)
         self.backend = make_backend(cfg.backend, model, num_envs, self.device, cfg.sim.nthread)
         self.model = model
+        self.motor_limits = motor_limits(model)
+        """Stall torque and no-load speed per joint (``omninet_gym.motors``)."""
         idx = self.backend.index
         self.joint_range = torch.as_tensor(idx.joint_range, dtype=torch.float32, device=self.device)
         self.default_joint_pos = torch.tensor(self.robot.default_joint_pos, dtype=torch.float32, device=self.device)
@@ -103,6 +107,7 @@ class OmniJumpEnv(gym.Env):
         )
         self.randomizer.apply_startup()
         self.commands = CommandManager(cfg.commands, num_envs, self.step_dt, self.device, self.gen)
+        self.commands.scale = command_scale(cfg.curriculum, 0)
         self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
         self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device)
         self.history = History(
@@ -121,6 +126,8 @@ class OmniJumpEnv(gym.Env):
         self.feet_air_time = torch.zeros(n, 4, device=dev)
         self.feet_air_time_at_contact = torch.zeros(n, 4, device=dev)
         self.common_step_counter = 0
+        self.num_assists = 0
+        """Take-off assists applied since construction (``CurriculumCfg.takeoff_assist``)."""
         self.num_divergences = 0
         """Physics blow-ups since construction (each reset only its env)."""
         self.state = RobotState.from_sim(self.backend.state(), self.terrain)
@@ -141,7 +148,7 @@ class OmniJumpEnv(gym.Env):
         c = self.cfg.sim
         if c.decimation < 1 or c.dt <= 0:
             raise ValueError(f"sim.dt must be > 0 and sim.decimation >= 1, got {c.dt}, {c.decimation}")
-        model = mujoco.MjModel.from_xml_path(str(self.robot.scene_path(self.cfg.terrain.type)))
+        model = mujoco.MjModel.from_xml_path(str(self.robot.scene_path(self.cfg.terrain.type, check_motor(self.cfg.motor))))
         cones = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
         if c.cone not in cones:
             raise ValueError(f"unknown sim.cone {c.cone!r}; valid: {list(cones)}")
@@ -206,6 +213,7 @@ class OmniJumpEnv(gym.Env):
             is_jump_cmd=self.commands.is_jump,
         )
         self._update_feet_air_time()
+        self._curriculum()
 
         contact_term = T.body_contact(s, c.terminations)
         roll_term = T.bad_roll(s, c.terminations)
@@ -234,6 +242,9 @@ class OmniJumpEnv(gym.Env):
         n_div = int(diverged.sum())
         self.num_divergences += n_div
         log["Episode_Termination/sim_diverged"] = float(n_div)
+        if self.cfg.curriculum != CurriculumCfg():
+            log["Curriculum/command_scale"] = self.commands.scale
+            log["Curriculum/takeoff_assist"] = assist_fraction(c.curriculum, self.common_step_counter)
         self._push()
         self._obs = self._compute_observations()
         extras = {"time_outs": truncated, "log": log, "diverged": diverged}
@@ -251,6 +262,14 @@ class OmniJumpEnv(gym.Env):
         if fresh.numel():
             self.history.fill(fresh, self._policy_frame()[fresh])
         self._obs = self._compute_observations(push_history=False)
+
+    def set_training_step(self, step: int) -> None:
+        """Continue the training schedules (``CurriculumCfg``) at ``step`` policy steps per env, as a resumed run
+        does; commands of episodes that start from now on are drawn at that step's scale."""
+        if step < 0:
+            raise ValueError(f"step must be >= 0, got {step}")
+        self.common_step_counter = int(step)
+        self.commands.scale = command_scale(self.cfg.curriculum, self.common_step_counter)
 
     def close(self) -> None:
         self.backend.close()
@@ -297,6 +316,22 @@ class OmniJumpEnv(gym.Env):
             log["Jump/apex"] = float(self.jump.apex[td].mean())
             log["Jump/aerial_time"] = float(self.jump.air_time[td].mean())
 
+    def _curriculum(self) -> None:
+        """Advance the training schedules (``omninet_gym.curriculum``): command scale and take-off assist."""
+        c = self.cfg.curriculum
+        self.commands.scale = command_scale(c, self.common_step_counter)
+        frac = assist_fraction(c, self.common_step_counter)
+        if frac <= 0:
+            return
+        lucky = torch.rand(self.num_envs, device=self.device, generator=self.gen) < frac
+        ids = (self.jump.liftoff & self.commands.is_jump & lucky).nonzero().squeeze(-1)
+        if ids.numel() == 0:
+            return
+        vel_xy, yaw_rate = assist_velocity(self.commands.command[ids], self.state.base_quat[ids])
+        self.backend.set_base_velocity(ids, vel_xy, yaw_rate)
+        self.num_assists += int(ids.numel())
+        self._refresh_state(ids)
+
     def _push(self) -> None:
         r = self.cfg.randomization
         if not r.push:
@@ -304,7 +339,7 @@ class OmniJumpEnv(gym.Env):
         interval = max(1, round(r.push_interval_s / self.step_dt))
         if self.common_step_counter % interval == 0:
             ids = torch.arange(self.num_envs, device=self.device)
-            self.backend.set_base_velocity_xy(ids, self.randomizer.push_velocity(self.num_envs))
+            self.backend.set_base_velocity(ids, self.randomizer.push_velocity(self.num_envs))
 
     def _reset_idx(self, env_ids: torch.Tensor) -> None:
         """Start new episodes in ``env_ids``: state, commands, delays, buffers."""
@@ -398,6 +433,7 @@ class OmniJumpEnv(gym.Env):
             "default_joint_pos": list(self.robot.default_joint_pos),
             "kp": self.robot.kp,
             "kd": self.robot.kd,
+            "motor": self.motor_limits.to_dict(),
             "action_scale": self.cfg.actions.scale,
             "action_clip": self.cfg.actions.clip,
             "joint_limits": self.joint_range.tolist(),

@@ -57,6 +57,8 @@ class JumpTracker:
         self.mid_air = z()
         self.touchdown = z()
         """True on the touch-down step of a flight."""
+        self.liftoff = z()
+        """True on the first airborne step of a flight."""
         self.success = z()
         """True on a touch-down step whose apex is within tolerance of the command."""
         self.apex = torch.full((n,), nominal_height, device=device)
@@ -118,6 +120,7 @@ class JumpTracker:
         self.settled |= self.contact_filt.all(dim=1)
         self.mid_air = ~any_contact
         starting = self.mid_air & self.settled & ~self.in_flight
+        self.liftoff = starting
         self.takeoff_xy = torch.where(starting[:, None], base_xy, self.takeoff_xy)
         self.in_flight |= self.mid_air & self.settled
         self.touchdown = self.in_flight & any_contact

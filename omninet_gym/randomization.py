@@ -10,6 +10,7 @@ import torch
 from omninet_robots import RobotSpec
 
 from .config import DomainRandCfg
+from .motors import apply_strength
 from .sim import SimBackend
 
 
@@ -36,7 +37,7 @@ class DomainRandomizer:
         self.delay_substeps = torch.zeros(num_envs, dtype=torch.long, device=device)
         """Per-env actuation delay in physics substeps, redrawn at every reset."""
         self.motor_strength = torch.ones(num_envs, 12, device=device)
-        """Per-env, per-joint kp/kd factor."""
+        """Per-env, per-joint motor strength: scales the torque at any tracking error and speed (``motors``)."""
         self.friction = torch.ones(num_envs, device=device)
         self.payload = torch.zeros(num_envs, device=device)
         self.com_shift = torch.zeros(num_envs, 2, device=device)
@@ -71,12 +72,7 @@ class DomainRandomizer:
             fr[:, idx.robot_geom_ids, 0] = self.friction.cpu().double().numpy()[:, None]
         if c.motor_strength:
             self.motor_strength = self._u((n, 12), *c.motor_strength_range)
-            f = self.motor_strength.cpu().double().numpy()
-            gain = b.model_field("actuator_gainprm")
-            bias = b.model_field("actuator_biasprm")
-            gain[:, :, 0] = self.robot.kp * f
-            bias[:, :, 1] = -self.robot.kp * f
-            bias[:, :, 2] = -self.robot.kd * f
+            apply_strength(b.model, b.model_field, self.motor_strength.cpu().double().numpy())
         if c.joint_friction:
             loss = b.model_field("dof_frictionloss")
             loss[:, 6:] = self._u((n, 1), *c.joint_friction_range).cpu().double().numpy()

@@ -6,7 +6,7 @@ import dataclasses
 from typing import Any
 
 import gymnasium as gym
-from omninet_robots import ROBOTS
+from omninet_robots import ROBOTS, check_motor
 
 from .config import EnvCfg
 from .env import OmniJumpEnv
@@ -25,7 +25,7 @@ TASK_IDS: dict[str, tuple[str, str, bool]] = {
 """Registered ids -> (task, robot, play variant)."""
 
 _MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards", "estimator_xy", "terminations",
-                "commands")
+                "commands", "motor")
 
 
 def task_id(task: str, robot: str, play: bool = False) -> str:
@@ -54,11 +54,12 @@ def make_env(
     estimator_xy: str | None = None,
     terminations: str | None = None,
     commands: str | None = None,
+    motor: str | None = None,
     **unknown: Any,
 ) -> OmniJumpEnv:
     """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain``, ``rewards``,
     ``estimator_xy``, ``terminations`` (a key of ``tasks.TERMINATION_SETS``) and ``commands`` (a command stage of
-    ``tasks.COMMAND_STAGES``) override parts."""
+    ``tasks.COMMAND_STAGES``) and ``motor`` (``omninet_robots.MOTORS``) override parts."""
     if unknown:
         raise TypeError(f"unknown arguments {sorted(unknown)}; valid: {list(_MAKE_KWARGS)}")
     if cfg is None:
@@ -67,6 +68,8 @@ def make_env(
         raise ValueError("pass either cfg or rewards/commands, not both")
     if backend is not None:
         cfg = dataclasses.replace(cfg, backend=backend)
+    if motor is not None:
+        cfg = dataclasses.replace(cfg, motor=check_motor(motor))
     if terrain is not None:
         cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, type=terrain))
     if estimator_xy is not None:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from omninet_robots import get_robot
 
 from . import rewards as R
-from .config import CommandsCfg, EnvCfg, RewardTerm, term
+from .config import CommandsCfg, CurriculumCfg, EnvCfg, RewardTerm, term
 
 TASKS: tuple[str, ...] = ("jump", "trot")
 """Task names."""
@@ -175,9 +175,28 @@ def with_terminations(cfg: EnvCfg, name: str) -> EnvCfg:
                                                                      contact_bodies=TERMINATION_SETS[name]))
 
 
-COMMAND_STAGES: tuple[str, ...] = ("full", "in_place")
-"""Command stages: ``full`` (omnidirectional, the paper) or ``in_place`` (heights only: v = 0, yaw rate = 0; the
-first stage of the authors' fallback curriculum, omni_jump_facts §9 #21)."""
+COMMAND_STAGES: tuple[str, ...] = ("full", "in_place", "omni")
+"""Command stages: ``full`` (the default ranges), ``in_place`` (heights only: v = 0, yaw rate = 0; the first stage
+of the authors' fallback curriculum, docs/sources.md) or ``omni`` (``OMNI_COMMANDS``: ranges wide enough for the
+paper's long, side and turning jumps, widened by a curriculum from what an in-place jumper absorbs, with a
+take-off assist annealed to zero; docs/training.md)."""
+
+OMNI_COMMANDS = CommandsCfg(
+    lin_vel_x=(-0.3, 2.0),  # ~1.1 m per jump at ~1.5 jumps/s needs ~1.7 m/s (paper Table III: 1.6 body lengths)
+    lin_vel_y=(-0.8, 0.8),  # 0.3 m sideways per jump
+    yaw_rate=(-3.5, 3.5),  # 90-180 deg per jump (paper Fig. 7: a 270 deg turning jump)
+    zero_yaw_probability=0.5,  # straight jumps stay half of the draws
+    zero_velocity_probability=0.3,  # in-place and pure turning jumps
+)
+"""Command ranges of the ``omni`` stage."""
+
+OMNI_CURRICULUM = CurriculumCfg(
+    command_scale_start=0.15,  # v_x 0.3 m/s, yaw 0.5 rad/s: what the in-place policy's landings absorb
+    command_ramp_steps=500 * 24,  # 500 iterations of 24 steps
+    takeoff_assist=0.5,
+    takeoff_assist_steps=800 * 24,  # gone after 800 iterations
+)
+"""Schedules of the ``omni`` stage (``omninet_gym.curriculum``)."""
 
 
 def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None, play: bool = False,
@@ -199,6 +218,9 @@ def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None,
     if commands == "in_place":
         c = cfg.commands
         c.lin_vel_x, c.lin_vel_y, c.yaw_rate = (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
+    if commands == "omni":
+        cfg.commands = dataclasses.replace(OMNI_COMMANDS)
+        cfg.curriculum = dataclasses.replace(OMNI_CURRICULUM)
     if play:
         cfg.terminations = dataclasses.replace(cfg.terminations, episode_length_s=3600.0)
         r = cfg.randomization

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, cast
 
 import torch
+from omninet_robots import DEFAULT_MOTOR
 from rsl_rl.algorithms import PPO
 from rsl_rl.env import VecEnv
 from rsl_rl.models import MLPModel
@@ -243,6 +244,23 @@ class EstimatorPPO(PPO):
             )
         super().__init__(actor, critic, storage, **kwargs)
         self.estimator_beta = float(estimator_beta)
+        self.critic_warmup_updates = 0
+        """Updates left that train only the value function (a critic fitted to a policy loaded without one)."""
+
+    def set_policy_std(self, std: float) -> None:
+        """Set the Gaussian policy's std (every action dimension)."""
+        dist = self.actor.distribution
+        with torch.no_grad():
+            if hasattr(dist, "std_param"):
+                dist.std_param.fill_(std)
+            else:
+                dist.log_std_param.fill_(float(torch.log(torch.tensor(std))))
+
+    def set_learning_rate(self, lr: float) -> None:
+        """Set the learning rate (the adaptive schedule continues from it)."""
+        self.learning_rate = lr
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
 
     def get_policy(self) -> EstimatorActorModel:
         """The (uncompiled) actor; ``__init__`` checked it is an :class:`EstimatorActorModel`."""
@@ -265,7 +283,7 @@ class EstimatorPPO(PPO):
             distribution_params = tuple(self.actor.output_distribution_params)
             entropy = self.actor.output_entropy
 
-            if adapt_lr and self.desired_kl is not None and self.schedule == "adaptive":
+            if adapt_lr and self.desired_kl is not None and self.schedule == "adaptive" and not self.critic_warmup_updates:
                 self._adapt_learning_rate(batch.old_distribution_params, distribution_params)
 
             ratio = torch.exp(actions_log_prob - torch.squeeze(batch.old_actions_log_prob))
@@ -284,6 +302,8 @@ class EstimatorPPO(PPO):
             reg_loss, terms = self.actor.estimator_loss(batch.observations, estimate)
             beta = self.estimator_beta
             loss = beta * reg_loss + (1.0 - beta) * policy_loss  # eq. 4
+            if self.critic_warmup_updates > 0:  # the actor and estimator stay as loaded
+                loss = self.value_loss_coef * value_loss
 
         stats = {
             "value": value_loss.detach(),
@@ -336,6 +356,7 @@ class EstimatorPPO(PPO):
         self.critic.update_normalization(obs)
 
         num_updates = self.num_learning_epochs * self.num_mini_batches
+        self.critic_warmup_updates = max(0, self.critic_warmup_updates - 1)
         self.storage.clear()
         return {key: value / num_updates for key, value in sums.items()}
 
@@ -350,6 +371,7 @@ def make_metadata(env: OmniNetVecEnv, cfg: TrainCfg, rsl_cfg: dict, obs: TensorD
         "format": CHECKPOINT_FORMAT,
         "robot": getattr(env_cfg, "robot", cfg.robot),
         "task": getattr(env_cfg, "task", cfg.task),
+        "motor": getattr(env_cfg, "motor", DEFAULT_MOTOR),
         "obs_variant": cfg.obs_variant,
         "num_actions": env.num_actions,
         "obs_layout": {str(k): int(v.shape[-1]) for k, v in obs.items()},
@@ -460,10 +482,11 @@ class OmniNetRunner(OnPolicyRunner):
         atomic_write(Path(path) / filename, lambda f: f.write(data))
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True,
-             map_location: str | None = None) -> dict:
-        """Load a checked checkpoint; training continues at the iteration after the saved one."""
+             map_location: str | None = None, allow_motor_change: bool = False) -> dict:
+        """Load a checked checkpoint; training continues at the iteration after the saved one. A checkpoint of
+        another motor model is refused unless ``allow_motor_change`` (fine-tuning onto this motor model)."""
         loaded = read_checkpoint(path, map_location=map_location or self.device)
-        check_metadata(loaded[CHECKPOINT_KEY], self.metadata, path)
+        check_metadata(loaded[CHECKPOINT_KEY], self.metadata, path, allow_motor_change=allow_motor_change)
         try:
             load_iteration = self.alg.load(loaded, load_cfg, strict)
         except (RuntimeError, ValueError, KeyError) as e:

@@ -99,13 +99,27 @@ def read_checkpoint(path: str | os.PathLike, map_location: str | torch.device | 
     return loaded
 
 
-def check_metadata(saved: dict, current: dict, path: str | os.PathLike = "<checkpoint>") -> None:
+LEGACY_MOTOR = "ideal"
+"""Motor model of checkpoints written before the motor model was recorded (they were all trained on it)."""
+
+
+def check_metadata(saved: dict, current: dict, path: str | os.PathLike = "<checkpoint>",
+                   allow_motor_change: bool = False) -> None:
     """Raise :class:`CheckpointMismatchError` naming every field where ``saved`` and ``current`` disagree.
 
-    Robot, obs variant, obs layout and action count must match; a different task only warns (fine-tuning a
-    trot policy from a jump policy, or back, is legitimate).
+    Robot, motor model, obs variant, obs layout and action count must match; a different task only warns
+    (fine-tuning a trot policy from a jump policy, or back, is legitimate), and so does a different motor model
+    with ``allow_motor_change`` (fine-tuning a policy onto the other motor model).
     """
     problems = []
+    s_motor, c_motor = saved.get("motor", LEGACY_MOTOR), current.get("motor", LEGACY_MOTOR)
+    if s_motor != c_motor:
+        if allow_motor_change:
+            warnings.warn(f"checkpoint {path} was trained with {s_motor!r} motors, this run uses {c_motor!r}; "
+                          "fine-tuning it onto them", stacklevel=2)
+        else:
+            problems.append(f"motor: checkpoint has {s_motor!r}, this run has {c_motor!r} (--motor {s_motor} to "
+                            "match, or --allow-motor-change to fine-tune onto the new motors)")
     for key in ("robot", "obs_variant", "num_actions"):
         if saved.get(key) != current.get(key):
             problems.append(f"{key}: checkpoint has {saved.get(key)!r}, this run has {current.get(key)!r}")

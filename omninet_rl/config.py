@@ -16,7 +16,7 @@ from .estimator import OBS_VARIANTS, estimate_index
 TASKS = ("jump", "trot")
 ROBOTS = ("go2", "aliengo")
 LOGGERS = ("tensorboard", "wandb")
-PRESETS = ("paper", "cpu")
+PRESETS = ("paper", "cpu", "omni")
 
 ALGORITHM_CLASS = "omninet_rl.adapter:EstimatorPPO"
 ACTOR_CLASS = "omninet_rl.adapter:EstimatorActorModel"
@@ -117,6 +117,20 @@ class TrainCfg:
     """Let rsl-rl check every env step for NaNs."""
     torch_threads: int | None = None
     """``torch.set_num_threads`` for the learner; None keeps torch's default (one per core)."""
+    env_overrides: dict[str, str] = field(default_factory=dict)
+    """Env options this preset trains with (``rewards``, ``terminations``, ``estimator_xy``, ``commands``,
+    ``motor``: the ``gym.make`` keywords); a command-line flag wins over them."""
+    init_policy: str | None = None
+    """An exported ONNX policy whose actor and estimator start the run (not with ``--resume``); ``shipped`` = the
+    robot's shipped policy of the task (``omninet_rl.init_policy``)."""
+    init_policy_std: float = 0.3
+    """Policy std set after ``init_policy`` is loaded (exploration around the loaded mean)."""
+    init_policy_learning_rate: float = 1e-4
+    """PPO learning rate after ``init_policy`` is loaded: a fresh Adam at 1e-3 undoes a loaded policy in one update
+    (docs/warmstart.md); the KL schedule adapts it from there."""
+    critic_warmup_iterations: int = 0
+    """First iterations of a run started from ``init_policy`` that train only the value function (an export has no
+    critic: advantages from an untrained one would push the loaded policy anywhere)."""
     algorithm: AlgorithmCfg = field(default_factory=AlgorithmCfg)
     """PPO and β."""
     network: NetworkCfg = field(default_factory=NetworkCfg)
@@ -209,9 +223,25 @@ def _cpu() -> TrainCfg:
     return cfg
 
 
+def _omni() -> TrainCfg:
+    # The omnidirectional chain on a CPU (docs/training.md): the cpu preset, started from the shipped jump policy
+    # (a critic warm-up first), under the omni command stage (wide ranges, command curriculum, annealed take-off
+    # assist) with the authors' reward weights (height paid in flight), their termination set and the history-window
+    # estimator frame. The schedules run by themselves over the iterations; --resume continues them.
+    cfg = _cpu()
+    cfg.preset = "omni"
+    cfg.max_iterations = 1500
+    cfg.save_interval = 25
+    cfg.init_policy = "shipped"
+    cfg.critic_warmup_iterations = 20
+    cfg.env_overrides = {"rewards": "flight_authors", "terminations": "authors", "estimator_xy": "window",
+                         "commands": "omni"}
+    return cfg
+
+
 def make_train_cfg(preset: str = "paper", **overrides: Any) -> TrainCfg:
     """A preset with top-level field overrides applied (``None`` values are ignored), validated."""
-    makers = {"paper": _paper, "cpu": _cpu}
+    makers = {"paper": _paper, "cpu": _cpu, "omni": _omni}
     if preset not in makers:
         raise ValueError(f"unknown preset {preset!r}; valid: {list(makers)}")
     cfg = makers[preset]()

@@ -114,6 +114,8 @@ class EvalCfg:
     """Apply the training domain randomisation (Table II) and initial-state noise, so trials differ."""
     terrain: str = "flat"
     """``flat`` or ``rough``."""
+    motor: str = "dcmotor"
+    """Motor model of the evaluation env (``omninet_robots.MOTORS``); a policy may be scored on another than its own."""
     terminations: str = "paper"
     """Contact set that ends a trial as a fall: ``paper`` (trunk, hip, thigh, calf) or ``authors`` (no calf)."""
     controller: bool = False
@@ -412,13 +414,14 @@ class CommandChecker:
 
 
 def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False,
-                 terminations: str = "paper") -> Any:
+                 terminations: str = "paper", motor: str = "dcmotor") -> Any:
     """The play config (long episodes, no command resampling) with wide command ranges (extrapolation is
     warned about, never clipped) and optionally the training randomisation."""
     from omninet_gym import make_cfg
     from omninet_gym.tasks import with_terminations
 
     cfg = make_cfg(task, robot, play=True)
+    cfg.motor = motor
     if randomize:
         cfg.randomization = make_cfg(task, robot).randomization
     c = cfg.commands
@@ -457,7 +460,7 @@ def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: 
     from omninet_gym import make_env
 
     env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed,
-                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations))
+                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations, cfg.motor))
     try:
         require_compatible(agent, env.deployment_info(), task)
         if trot_agent is not None:
@@ -684,6 +687,8 @@ def add_eval_args(p: argparse.ArgumentParser) -> None:
                    help="evaluate without the training domain randomisation (then all trials are identical)")
     p.add_argument("--terminations", default="paper", choices=("paper", "authors"),
                    help="contacts that count as a fall: paper (trunk, hip, thigh, calf; default) or authors (no calf)")
+    p.add_argument("--motor", default="dcmotor", choices=("dcmotor", "ideal"),
+                   help="motor model of the evaluation env: dcmotor (torque-speed limited, default) or ideal")
     p.add_argument("--no-plots", action="store_true", help="skip the PNGs")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default eval/<task>-<robot>_<time>)")
 
@@ -722,7 +727,7 @@ def main(argv: list[str] | None = None) -> int:
                               policy=args.trot_policy, log_root=args.log_root)
         cfg = EvalCfg(trials=args.trials, duration_s=args.duration, seed=args.eval_seed,
                       randomize=not args.no_randomize, terrain=args.terrain, controller=args.controller,
-                      plots=not args.no_plots, terminations=args.terminations)
+                      plots=not args.no_plots, terminations=args.terminations, motor=args.motor)
         out = Path(args.out) if args.out else default_out(args.task, args.robot)
         evaluate(agent, args.task, args.robot, commands, cfg, out, trot_agent=trot)
     except (PolicyError, ValueError) as e:

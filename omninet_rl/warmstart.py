@@ -187,15 +187,8 @@ def warm_start(runner, cfg: WarmStartCfg | None = None, log=print) -> dict:
         log(_fmt(st))
         data = cast(TensorDict, torch.cat([data, new]))  # type: ignore[list-item]
         losses = clone(actor, alg.critic, data, cfg, beta=alg.estimator_beta, log=log, update_normalizers=False)
-    dist = actor.distribution
-    with torch.no_grad():
-        if hasattr(dist, "std_param"):
-            dist.std_param.fill_(cfg.std)
-        else:
-            dist.log_std_param.fill_(float(torch.log(torch.tensor(cfg.std))))
-    alg.learning_rate = cfg.ppo_learning_rate
-    for group in alg.optimizer.param_groups:
-        group["lr"] = cfg.ppo_learning_rate
+    alg.set_policy_std(cfg.std)
+    alg.set_learning_rate(cfg.ppo_learning_rate)
     actor.train()
     env.reset()
     summary = {"rounds": stats, "losses": losses, "samples": int(data.batch_size[0]),

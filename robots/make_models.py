@@ -11,9 +11,13 @@ Modelling choices (see ``docs/robots.md``):
   ``conaffinity=1``: robot-floor pairs collide, robot-robot pairs never do (no self-collision);
 * the foot is its own welded body (no joint) below the calf, so a contact sensor on the calf body sees the
   shank and never the foot;
-* ``position`` actuators with ``kp``/``kv`` so the PD law ``tau = kp (q* - q) - kv qdot`` and the torque
-  clamp (``forcerange`` = URDF effort) run inside every physics substep; ``kv`` is integrated implicitly
-  by ``implicitfast``;
+* two motor models, one robot file each (``MOTORS`` in ``robots/spec.py``):
+  ``dcmotor`` (default, ``<robot>.xml``): MuJoCo's native ``<dcmotor>`` with position input, the PD law
+  ``tau = kp (q* - q) - kd qdot`` in torque space, and the voltage limit that makes the available torque fall
+  linearly with joint speed, ``tau_max(w) = tau_stall (1 - |w| / w_0)`` (URDF effort and velocity limits), capped
+  at ``tau_stall``; plus the rotor's reflected inertia as joint ``armature`` where it is published;
+  ``ideal`` (``<robot>_ideal.xml``): ``position`` actuators with ``kp``/``kv``, clipped at the URDF effort at any
+  speed (no armature). Both act inside every physics substep;
 * joint and actuator order FL, FR, RL, RR x (hip, thigh, calf), the order the policy uses.
 """
 
@@ -25,6 +29,7 @@ from pathlib import Path
 from omninet_robots import ALIENGO as ALIENGO_SPEC
 from omninet_robots import GO2 as GO2_SPEC
 from omninet_robots import RobotSpec
+from omninet_robots.spec import MOTORS, robot_file, scene_file
 
 HERE = Path(__file__).resolve().parent
 LEGS = ("FL", "FR", "RL", "RR")  # = omninet_robots.spec.LEGS (this script must not depend on its own order)
@@ -119,6 +124,11 @@ class RobotTables:
     rear_thigh_range: tuple[float, float]
     calf_range: tuple[float, float]
     effort: tuple[float, float, float]
+    """Stall (peak) torque [N m] of hip, thigh, calf: the URDF joint effort limits."""
+    velocity: tuple[float, float, float]
+    """No-load speed [rad/s] of hip, thigh, calf: the URDF joint velocity limits."""
+    armature: tuple[float, float, float]
+    """Reflected rotor inertia [kg m^2] of hip, thigh, calf (rotor inertia x reduction^2), 0 where unpublished."""
 
 
 def _f(v: float) -> str:
@@ -168,6 +178,14 @@ GO2 = RobotTables(
     rear_thigh_range=(-0.5236, 4.5379),
     calf_range=(-2.7227, -0.83776),
     effort=(23.7, 23.7, 45.43),
+    velocity=(30.1, 30.1, 15.70),
+    # rotor spin inertia 1.11842e-4 kg m^2 (the rotor links of Unitree's current Go2 URDF) through the GO-M8010-6
+    # reduction 6.33; the knee has a further 45.43 / 23.7 = 1.917 linkage (its effort and speed limits' ratio)
+    armature=(
+        1.11842e-4 * 6.33**2,
+        1.11842e-4 * 6.33**2,
+        1.11842e-4 * (6.33 * 45.43 / 23.7) ** 2,
+    ),
 )
 
 ALIENGO = RobotTables(
@@ -197,6 +215,8 @@ ALIENGO = RobotTables(
     rear_thigh_range=(-1.047197551, 4.188790205),
     calf_range=(-2.775073511, -0.6457718232),
     effort=(35.278, 35.278, 44.4),
+    velocity=(20.0, 20.0, 16.0),  # aliengo_old.urdf (the current URDF: calf 15.89)
+    armature=(0.0, 0.0, 0.0),  # rotor inertias are published, the reduction ratio is not
 )
 
 
@@ -205,13 +225,40 @@ def _mirror_pos(p: tuple[float, float, float], leg: str) -> tuple[float, float, 
     return (-x if leg[0] == "R" else x, -y if leg[1] == "R" else y, z)
 
 
-def robot_xml(t: RobotTables, spec: RobotSpec) -> str:
-    """The robot MJCF (no floor): one free base, four 3-DoF legs, sensors and position actuators."""
+MOTOR_VOLTAGE = 24.0
+"""Supply voltage [V] of the ``dcmotor`` model. Any value gives the same torque-speed line (the motor constant and
+resistance are derived from the stall torque and no-load speed at this voltage); it only names the controller's
+voltage limit."""
+
+
+def actuator_xml(t: RobotTables, spec: RobotSpec, motor: str, leg: str, j: int) -> str:
+    """One joint's actuator: ``dcmotor`` (torque-speed line) or ``ideal`` (position servo clipped at the effort)."""
+    part = ("hip", "thigh", "calf")[j]
+    rng = {"hip": t.hip_range, "thigh": t.front_thigh_range if leg[0] == "F" else t.rear_thigh_range,
+           "calf": t.calf_range}[part]
+    e, w0 = t.effort[j], t.velocity[j]
+    head = f'name="{leg}_{part}" joint="{leg}_{part}_joint" ctrlrange="{_f(rng[0])} {_f(rng[1])}"'
+    if motor == "ideal":
+        return f'<position class="{t.name}" {head} forcerange="{_f(-e)} {_f(e)}"/>'
+    if motor == "dcmotor":
+        v = MOTOR_VOLTAGE
+        return (f'<dcmotor {head} input="pos" nominal="{_f(v)} {_f(e)} {_f(w0)}" '
+                f'controller="{_f(spec.kp)} 0 {_f(spec.kd)} 0 0 {_f(v)}" saturation="{_f(e)} 0 0"/>')
+    raise ValueError(f"unknown motor {motor!r}; valid: {list(MOTORS)}")
+
+
+def robot_xml(t: RobotTables, spec: RobotSpec, motor: str = "dcmotor") -> str:
+    """The robot MJCF (no floor): one free base, four 3-DoF legs, sensors and the ``motor`` model's actuators."""
+    if motor not in MOTORS:
+        raise ValueError(f"unknown motor {motor!r}; valid: {list(MOTORS)}")
     ind = "  "
+    # reflected rotor inertia belongs to the motor model: the ideal servo keeps today's armature-free joints
+    arm = [f' armature="{_f(a)}"' if motor == "dcmotor" and a > 0 else "" for a in t.armature]
     out: list[str] = []
     w = out.append
     w(f'<mujoco model="{t.name}">')
     w(f"{ind}<!-- Generated by robots/make_models.py from Unitree's published URDF parameters. Do not edit. -->")
+    w(f"{ind}<!-- Motor model: {motor} -->")
     w(f'{ind}<compiler angle="radian" autolimits="true" inertiafromgeom="false"/>')
     w(f"{ind}<default>")
     w(f'{ind*2}<default class="{t.name}">')
@@ -236,16 +283,16 @@ def robot_xml(t: RobotTables, spec: RobotSpec) -> str:
         front = leg[0] == "F"
         thigh_range = t.front_thigh_range if front else t.rear_thigh_range
         w(f'{ind*3}<body name="{leg}_hip" pos="{" ".join(_f(v) for v in _mirror_pos(t.hip_pos, leg))}">')
-        w(f'{ind*4}<joint name="{leg}_hip_joint" axis="1 0 0" range="{_f(t.hip_range[0])} {_f(t.hip_range[1])}"/>')
+        w(f'{ind*4}<joint name="{leg}_hip_joint" axis="1 0 0" range="{_f(t.hip_range[0])} {_f(t.hip_range[1])}"{arm[0]}/>')
         w(f"{ind*4}{t.hip.mirrored(t.hip_mirror[leg]).xml()}")
         hg = t.hip_geom if leg[1] == "L" else t.hip_geom.mirrored_y()
         w(f"{ind*4}{dataclasses.replace(hg, name=f'{leg}_hip').xml()}")
         w(f'{ind*4}<body name="{leg}_thigh" pos="{" ".join(_f(v) for v in _mirror_pos(t.thigh_pos, "F" + leg[1]))}">')
-        w(f'{ind*5}<joint name="{leg}_thigh_joint" axis="0 1 0" range="{_f(thigh_range[0])} {_f(thigh_range[1])}"/>')
+        w(f'{ind*5}<joint name="{leg}_thigh_joint" axis="0 1 0" range="{_f(thigh_range[0])} {_f(thigh_range[1])}"{arm[1]}/>')
         w(f"{ind*5}{t.thigh.mirrored(t.thigh_mirror[leg]).xml()}")
         w(f"{ind*5}{dataclasses.replace(t.thigh_geom, name=f'{leg}_thigh').xml()}")
         w(f'{ind*5}<body name="{leg}_calf" pos="{" ".join(_f(v) for v in t.calf_pos)}">')
-        w(f'{ind*6}<joint name="{leg}_calf_joint" axis="0 1 0" range="{_f(t.calf_range[0])} {_f(t.calf_range[1])}"/>')
+        w(f'{ind*6}<joint name="{leg}_calf_joint" axis="0 1 0" range="{_f(t.calf_range[0])} {_f(t.calf_range[1])}"{arm[2]}/>')
         w(f"{ind*6}{t.calf.mirrored(t.calf_mirror[leg]).xml()}")
         for i, g in enumerate(t.calf_geoms.get(leg, t.calf_geoms["other"])):
             w(f"{ind*6}{dataclasses.replace(g, name=f'{leg}_calf{i}').xml()}")
@@ -262,14 +309,8 @@ def robot_xml(t: RobotTables, spec: RobotSpec) -> str:
     w(f"{ind}</worldbody>")
     w(f"{ind}<actuator>")
     for leg in LEGS:
-        for j, part in enumerate(("hip", "thigh", "calf")):
-            front = leg[0] == "F"
-            rng = {"hip": t.hip_range, "thigh": t.front_thigh_range if front else t.rear_thigh_range, "calf": t.calf_range}[part]
-            e = t.effort[j]
-            w(
-                f'{ind*2}<position class="{t.name}" name="{leg}_{part}" joint="{leg}_{part}_joint" '
-                f'ctrlrange="{_f(rng[0])} {_f(rng[1])}" forcerange="{_f(-e)} {_f(e)}"/>'
-            )
+        for j in range(3):
+            w(f"{ind*2}{actuator_xml(t, spec, motor, leg, j)}")
     w(f"{ind}</actuator>")
     w(f"{ind}<keyframe>")
     qj = list(spec.default_joint_pos)
@@ -302,7 +343,7 @@ OPTION = (
 )
 
 
-def scene_xml(t: RobotTables, rough: bool) -> str:
+def scene_xml(t: RobotTables, rough: bool, motor: str = "dcmotor") -> str:
     """A scene: the robot, the options, light and the terrain geom "floor" (plane or height field)."""
     if rough:
         asset = (
@@ -318,8 +359,8 @@ def scene_xml(t: RobotTables, rough: bool) -> str:
     kind = "rough height-field" if rough else "flat"
     return (
         f'<mujoco model="{t.name}_{"rough" if rough else "flat"}">\n'
-        f"  <!-- {t.name} on {kind} ground. Generated by robots/make_models.py. -->\n"
-        f'  <include file="{t.name}.xml"/>\n'
+        f"  <!-- {t.name} ({motor} motors) on {kind} ground. Generated by robots/make_models.py. -->\n"
+        f'  <include file="{robot_file(t.name, motor)}"/>\n'
         f"  {OPTION}\n"
         '  <visual><global offwidth="1280" offheight="720"/></visual>\n'
         f"{asset}"
@@ -336,9 +377,10 @@ def main() -> None:
     for t, spec in ((GO2, GO2_SPEC), (ALIENGO, ALIENGO_SPEC)):
         d = HERE / t.name
         d.mkdir(exist_ok=True)
-        (d / f"{t.name}.xml").write_text(robot_xml(t, spec))
-        (d / "scene_flat.xml").write_text(scene_xml(t, rough=False))
-        (d / "scene_rough.xml").write_text(scene_xml(t, rough=True))
+        for motor in MOTORS:
+            (d / robot_file(t.name, motor)).write_text(robot_xml(t, spec, motor))
+            for terrain in ("flat", "rough"):
+                (d / scene_file(terrain, motor)).write_text(scene_xml(t, rough=terrain == "rough", motor=motor))
         print(f"wrote {d}")
 
 

@@ -25,6 +25,33 @@ JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{part}_joint" for leg in LEGS for p
 FOOT_NAMES: tuple[str, ...] = tuple(f"{leg}_foot" for leg in LEGS)
 """Foot body / site / geom names in leg order."""
 
+MOTORS: tuple[str, ...] = ("dcmotor", "ideal")
+"""Motor models, one MJCF per robot each (``robots/make_models.py``): ``dcmotor`` (the default) delivers at most
+tau_stall (1 - |w| / w_0) in the direction of motion (MuJoCo's ``<dcmotor>``, torque-speed line, rotor armature);
+``ideal`` delivers its full peak torque at any joint speed (a position servo clipped at the torque limit)."""
+
+DEFAULT_MOTOR = "dcmotor"
+
+
+def check_motor(motor: str) -> str:
+    """``motor`` if it names a motor model, else a ValueError listing the valid ones."""
+    if motor not in MOTORS:
+        raise ValueError(f"unknown motor {motor!r}; valid motors: {list(MOTORS)}")
+    return motor
+
+
+def robot_file(robot: str, motor: str = DEFAULT_MOTOR) -> str:
+    """File name of a robot's MJCF under a motor model: ``go2.xml`` (dcmotor), ``go2_ideal.xml``."""
+    return f"{robot}.xml" if check_motor(motor) == DEFAULT_MOTOR else f"{robot}_{motor}.xml"
+
+
+def scene_file(terrain: str, motor: str = DEFAULT_MOTOR) -> str:
+    """File name of a scene: ``scene_flat.xml`` (dcmotor), ``scene_rough_ideal.xml``, ..."""
+    if terrain not in ("flat", "rough"):
+        raise ValueError(f"unknown terrain {terrain!r}; valid: 'flat', 'rough'")
+    return f"scene_{terrain}.xml" if check_motor(motor) == DEFAULT_MOTOR else f"scene_{terrain}_{motor}.xml"
+
+
 SDK_ORDER: tuple[int, ...] = (3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8)
 """Unitree SDK motor index order (FR, FL, RR, RL): ``sdk[i] = policy[SDK_ORDER[i]]`` and vice versa."""
 
@@ -56,15 +83,14 @@ class RobotSpec:
     def model_dir(self) -> Path:
         return Path(__file__).resolve().parent / self.name
 
-    def scene_path(self, terrain: str = "flat") -> Path:
-        """MJCF scene with the robot on ``flat`` or ``rough`` ground."""
-        if terrain not in ("flat", "rough"):
-            raise ValueError(f"unknown terrain {terrain!r}; valid: 'flat', 'rough'")
-        return self.model_dir / f"scene_{terrain}.xml"
+    def scene_path(self, terrain: str = "flat", motor: str = DEFAULT_MOTOR) -> Path:
+        """MJCF scene with the robot (``motor`` model) on ``flat`` or ``rough`` ground."""
+        return self.model_dir / scene_file(terrain, motor)
 
     @property
     def robot_path(self) -> Path:
-        return self.model_dir / f"{self.name}.xml"
+        """The robot MJCF with the default motors (bodies and joints are the same in every motor variant)."""
+        return self.model_dir / robot_file(self.name)
 
 
 def leg_pose(front: tuple[float, float, float], rear: tuple[float, float, float]) -> tuple[float, ...]:

@@ -98,8 +98,10 @@ class SimBackend(abc.ABC):
         """Reset the given envs to the given state (qpos (n, 19), qvel (n, 18)) with zero warm-start."""
 
     @abc.abstractmethod
-    def set_base_velocity_xy(self, env_ids: torch.Tensor, vel_xy: torch.Tensor) -> None:
-        """Overwrite the planar base velocity (world) of ``env_ids`` (a push)."""
+    def set_base_velocity(self, env_ids: torch.Tensor, vel_xy: torch.Tensor, yaw_rate: torch.Tensor | None = None
+                          ) -> None:
+        """Overwrite the planar base velocity (world, (n, 2)) of ``env_ids`` and, if given, the base angular velocity
+        about its own z axis ((n,); a push, the take-off assist)."""
 
     @abc.abstractmethod
     def state(self) -> SimState:

@@ -124,9 +124,12 @@ class CpuBackend(SimBackend):
         self._call(self._b.forward, ids, _STAGE_ACC)
         self._warn_seen = self._bad_warning_count()
 
-    def set_base_velocity_xy(self, env_ids: torch.Tensor, vel_xy: torch.Tensor) -> None:
+    def set_base_velocity(self, env_ids: torch.Tensor, vel_xy: torch.Tensor, yaw_rate: torch.Tensor | None = None
+                          ) -> None:
         ids = env_ids.detach().to("cpu").numpy().astype(np.int64)
         self._qvel[ids, :2] = vel_xy.detach().to("cpu", torch.float64).numpy()
+        if yaw_rate is not None:  # free-joint angular velocity is in the body frame: [3:6] = (wx, wy, wz)
+            self._qvel[ids, 5] = yaw_rate.detach().to("cpu", torch.float64).numpy()
 
     def state(self) -> SimState:
         dev, f32 = self.device, torch.float32

@@ -225,9 +225,12 @@ class WarpBackend(SimBackend):
         with self._on_device():
             mjw.forward(self._m, self._d)
 
-    def set_base_velocity_xy(self, env_ids: torch.Tensor, vel_xy: torch.Tensor) -> None:
+    def set_base_velocity(self, env_ids: torch.Tensor, vel_xy: torch.Tensor, yaw_rate: torch.Tensor | None = None
+                          ) -> None:
         ids = env_ids.detach().to(self._tdev).long().reshape(-1)
         self._qvel[ids, :2] = vel_xy.detach().to(self._tdev, torch.float32)
+        if yaw_rate is not None:  # free-joint angular velocity is in the body frame: [3:6] = (wx, wy, wz)
+            self._qvel[ids, 5] = yaw_rate.detach().to(self._tdev, torch.float32)
 
     def state(self) -> SimState:
         dev, n = self.device, self.num_envs

@@ -15,11 +15,12 @@ from omninet_gym.registry import make_env
 from omninet_gym.sim.warp import WarpBackend
 
 N = 4
-H_TOL = 1e-4
-"""Base-height agreement [m] CPU vs Warp over the rollout below, reset seed 0 (measured max 3.9e-6; float32 vs
-float64). Seeds 0-7 give 1.5e-6..3e-5, except one chattering foot contact (seed 4): 4.2e-4 (docs/gpu.md)."""
-Q_TOL = 1e-3
-"""Joint-angle agreement [rad], reset seed 0 (measured max 3.9e-5; seeds 0-7: 2.9e-5..5.5e-4, seed 4: 4.3e-2)."""
+H_TOL, H_TOL_ANY = 2e-5, 1e-3
+"""Base-height agreement [m] CPU vs Warp over the rollout below, reset seed 0, dcmotor motors: the median env
+(measured 5e-6; float32 vs float64) and any env (measured 4.2e-4: an env whose randomised start slips a foot, the
+chattering contact amplifies float32 rounding; seeds 0-5 give 1e-6..4.2e-4 per env, docs/gpu.md)."""
+Q_TOL, Q_TOL_ANY = 2e-4, 2e-2
+"""Joint-angle agreement [rad], median env (measured 5.5e-5) and any env (measured 8.3e-3; seeds 0-5: up to 1.4e-2)."""
 
 
 @pytest.fixture(scope="module")
@@ -51,21 +52,23 @@ def test_parity_with_cpu_backend(envs):
     cpu.reset(seed=0)
     warp.reset(seed=0)
     assert torch.equal(cpu.backend.state().qpos, warp.backend.state().qpos)
-    dh = dq = 0.0
+    dh, dq = torch.zeros(N), torch.zeros(N)
     for a in _crouch(N):
         _, r_c, te_c, tr_c, ex_c = cpu.step(a)
         _, r_w, te_w, tr_w, ex_w = warp.step(a)
         assert not ex_w["diverged"].any() and torch.equal(te_c | tr_c, te_w | tr_w)
         sc, sw = cpu.backend.state(), warp.backend.state()
-        dh = max(dh, float((sc.qpos[:, 2] - sw.qpos[:, 2]).abs().max()))
-        dq = max(dq, float((sc.qpos[:, 7:] - sw.qpos[:, 7:]).abs().max()))
-    print(f"CPU vs Warp: max |d base height| {dh:.2e} m, max |d joint angle| {dq:.2e} rad")
-    assert dh < H_TOL and dq < Q_TOL, (dh, dq)
+        dh = torch.maximum(dh, (sc.qpos[:, 2] - sw.qpos[:, 2]).abs())
+        dq = torch.maximum(dq, (sc.qpos[:, 7:] - sw.qpos[:, 7:]).abs().amax(dim=1))
+    print(f"CPU vs Warp per env: max |d base height| {dh.tolist()} m, max |d joint angle| {dq.tolist()} rad")
+    assert float(dh.median()) < H_TOL and float(dq.median()) < Q_TOL, (dh, dq)
+    assert float(dh.max()) < H_TOL_ANY and float(dq.max()) < Q_TOL_ANY, (dh, dq)
     # the crouch happened (the comparison is not of two robots standing still)
     assert float(sc.qpos[:, 2].mean()) < 0.30
-    torch.testing.assert_close(sw.foot_force, sc.foot_force, atol=0.1, rtol=0.01)
-    torch.testing.assert_close(sw.foot_pos, sc.foot_pos, atol=1e-3, rtol=0)
-    torch.testing.assert_close(r_w, r_c, atol=1e-3, rtol=1e-3)
+    close = (dh < H_TOL) & (dq < Q_TOL)  # the envs without a slipping foot agree in every output
+    torch.testing.assert_close(sw.foot_force[close], sc.foot_force[close], atol=0.1, rtol=0.01)
+    torch.testing.assert_close(sw.foot_pos[close], sc.foot_pos[close], atol=1e-3, rtol=0)
+    torch.testing.assert_close(r_w[close], r_c[close], atol=1e-3, rtol=1e-3)
 
 
 def test_domain_randomisation_is_per_world(envs):
@@ -120,7 +123,7 @@ def test_divergence_flags_only_that_world():
     for be in (a, b):
         be.reset(ids, q0, torch.zeros(N, 18))
     targets = q0[:, 7:].clone()
-    a.set_base_velocity_xy(torch.tensor([1]), torch.tensor([[float("nan"), 0.0]]))
+    a.set_base_velocity(torch.tensor([1]), torch.tensor([[float("nan"), 0.0]]))
     a._overflow[3] = 1  # nefc > njmax in world 3 (as mujoco_warp marks it)
     div_a = a.step(targets, 4, None)
     div_b = b.step(targets, 4, None)
@@ -139,7 +142,7 @@ def test_divergence_flags_only_that_world():
 def test_env_resets_diverged_world(envs):
     warp = envs["warp"]
     n0 = warp.num_divergences
-    warp.backend.set_base_velocity_xy(torch.tensor([0]), torch.tensor([[float("inf"), 0.0]]))
+    warp.backend.set_base_velocity(torch.tensor([0]), torch.tensor([[float("inf"), 0.0]]))
     obs, reward, terminated, _, extras = warp.step(torch.zeros(N, 12))
     assert extras["diverged"].tolist() == [True, False, False, False]
     assert terminated[0] and reward[0] == 0 and warp.num_divergences == n0 + 1

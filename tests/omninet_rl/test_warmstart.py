@@ -68,7 +68,8 @@ def test_collect_relabels_commands_with_the_achieved_hop(hop_env):
     lo, hi = env.cfg.commands.height
     assert ((h >= max(lo, DemoCfg().min_apex) - 1e-6) & (h <= hi + 1e-6)).all(), "kept apexes, in the command range"
     assert len(torch.unique(h)) <= stats["hops_kept"], "one relabelled height per kept hop, held over its samples"
-    assert float(h.max()) == pytest.approx(min(stats["apex_max"], hi)), "the highest label is the highest kept apex"
+    expected = min(max(stats["apex_max"], lo), hi)  # labels are clipped into the command range
+    assert float(h.max()) == pytest.approx(expected), "the highest label is the highest kept apex"
     assert not torch.isclose(h[:, None], env.commands.command[:, 3][None, :]).all(1).any(), "not the drawn command"
     hist = data["history"].view(-1, env.cfg.observations.history_length, POLICY_DIM)
     assert torch.equal(hist[:, :, CMD], data["policy"][:, None, CMD].expand_as(hist[:, :, CMD]))

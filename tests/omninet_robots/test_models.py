@@ -5,7 +5,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from omninet_robots import FOOT_NAMES, JOINT_NAMES, ROBOTS, get_robot
+from omninet_gym.motors import motor_limits
+from omninet_robots import FOOT_NAMES, JOINT_NAMES, MOTORS, ROBOTS, get_robot
 
 # joint limits and torque limits from Unitree's URDFs (Go2 release used by the authors; Aliengo aliengo_old)
 TABLES = {
@@ -16,6 +17,7 @@ TABLES = {
         "rear_thigh": (-0.5236, 4.5379),
         "calf": (-2.7227, -0.83776),
         "effort": (23.7, 23.7, 45.43),
+        "velocity": (30.1, 30.1, 15.70),
         # base height at the default pose with a level base, lowest feet touching (robot_parameters §1.5)
         "standing_height": 0.33898,
     },
@@ -26,13 +28,14 @@ TABLES = {
         "rear_thigh": (-1.047197551, 4.188790205),
         "calf": (-2.775073511, -0.6457718232),
         "effort": (35.278, 35.278, 44.4),
+        "velocity": (20.0, 20.0, 16.0),
         "standing_height": 0.33177,
     },
 }
 
 
-def _model(name: str, terrain: str = "flat") -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_path(str(get_robot(name).scene_path(terrain)))
+def _model(name: str, terrain: str = "flat", motor: str = "dcmotor") -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(get_robot(name).scene_path(terrain, motor)))
 
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))
@@ -45,9 +48,12 @@ def test_mass_and_order(name):
     assert tuple(m.joint(int(m.actuator_trnid[i, 0])).name for i in range(m.nu)) == JOINT_NAMES
 
 
+@pytest.mark.parametrize("motor", MOTORS)
 @pytest.mark.parametrize("name", sorted(ROBOTS))
-def test_joint_limits_and_actuators(name):
-    m, t, spec = _model(name), TABLES[name], get_robot(name)
+def test_joint_limits_and_actuators(name, motor):
+    m, t, spec = _model(name, motor=motor), TABLES[name], get_robot(name)
+    limits = motor_limits(m)
+    assert limits.motor == motor
     for j, jn in enumerate(JOINT_NAMES):
         part = jn.split("_")[1]
         key = part if part != "thigh" else ("front_thigh" if jn[0] == "F" else "rear_thigh")
@@ -55,8 +61,13 @@ def test_joint_limits_and_actuators(name):
         np.testing.assert_allclose(m.actuator_ctrlrange[j], t[key], atol=1e-9)
         effort = t["effort"][("hip", "thigh", "calf").index(part)]
         np.testing.assert_allclose(m.actuator_forcerange[j], (-effort, effort), atol=1e-9)
-        assert m.actuator_gainprm[j, 0] == spec.kp and m.actuator_biasprm[j, 1] == -spec.kp
-        assert m.actuator_biasprm[j, 2] == -spec.kd
+        if motor == "ideal":
+            assert m.actuator_gainprm[j, 0] == spec.kp and m.actuator_biasprm[j, 1] == -spec.kp
+            assert m.actuator_biasprm[j, 2] == -spec.kd
+            assert limits.no_load_speed[j] == np.inf and m.dof_armature[6 + j] == 0
+        else:  # <dcmotor>: kp, kd in its controller; no-load speed = the URDF velocity limit
+            assert m.actuator_gainprm[j, 4] == spec.kp and m.actuator_gainprm[j, 6] == spec.kd
+            assert limits.no_load_speed[j] == pytest.approx(t["velocity"][("hip", "thigh", "calf").index(part)])
     # the default pose is inside the limits
     q0 = np.array(spec.default_joint_pos)
     assert np.all(q0 >= m.jnt_range[1:, 0]) and np.all(q0 <= m.jnt_range[1:, 1])
