@@ -30,11 +30,11 @@ from typing import Any
 import numpy as np
 import torch
 import yaml
+from omninet_robots import MOTORS
 
 from omninet_rl.checkpoints import CheckpointError, atomic_write, resolve_checkpoint, to_plain
 from omninet_rl.config import LOGGERS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.estimator import OBS_VARIANTS
-from omninet_robots import MOTORS
 
 DEFAULT_LOG_ROOT = Path("logs")
 

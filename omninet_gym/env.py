@@ -24,8 +24,8 @@ from .commands import COMMAND_NAMES, CommandManager
 from .config import CurriculumCfg, EnvCfg
 from .curriculum import assist_fraction, assist_velocity, command_scale
 from .jump import JumpTracker
-from .motors import motor_limits
 from .kinematics import IKTargetsCfg, phase_pose_targets
+from .motors import motor_limits
 from .observations import (
     ESTIMATE_LAYOUT,
     POLICY_LAYOUT,

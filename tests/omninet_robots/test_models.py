@@ -5,8 +5,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from omninet_gym.motors import motor_limits
 from omninet_robots import FOOT_NAMES, JOINT_NAMES, MOTORS, ROBOTS, get_robot
+
+from omninet_gym.motors import motor_limits
 
 # joint limits and torque limits from Unitree's URDFs (Go2 release used by the authors; Aliengo aliengo_old)
 TABLES = {
