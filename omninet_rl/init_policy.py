@@ -27,7 +27,10 @@ def _onnx_arrays(path: Path) -> dict[str, np.ndarray]:
     import onnx
     from onnx import numpy_helper
 
-    model = onnx.load(str(path))
+    try:
+        model = onnx.load(str(path))
+    except Exception as e:  # onnx raises protobuf's DecodeError and others on a foreign file
+        raise PolicyError(f"{path} is not a readable ONNX file ({type(e).__name__})") from None
     out = {i.name: numpy_helper.to_array(i) for i in model.graph.initializer}
     for node in model.graph.node:  # constants folded by the exporter
         if node.op_type == "Constant":

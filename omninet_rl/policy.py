@@ -258,6 +258,12 @@ class Compatibility:
     warnings: list[str]
 
 
+def policy_motor(info: dict[str, Any]) -> str:
+    """The motor model a deployment JSON names (``ideal`` for exports made before motor models were recorded)."""
+    motor = info.get("motor")
+    return str(motor.get("model")) if isinstance(motor, dict) else "ideal"
+
+
 def check_compatible(info: dict[str, Any], env_info: dict[str, Any], task: str | None = None) -> Compatibility:
     """Compare a policy's deployment info with the env's; robot, joints, layout and timing must agree."""
     errs: list[str] = []
@@ -276,6 +282,10 @@ def check_compatible(info: dict[str, Any], env_info: dict[str, Any], task: str |
         errs.append("default_joint_pos of the policy differs from the env's")
     if task is not None and info.get("task") not in (None, task):
         warns.append(f"the policy was trained on task {info.get('task')!r}, running it on {task!r}")
+    p_motor, e_motor = policy_motor(info), policy_motor(env_info)
+    if p_motor != e_motor:
+        warns.append(f"the policy was trained with {p_motor!r} motors, this env has {e_motor!r} motors (--motor "
+                     f"{p_motor} to match); expect a different behaviour")
     return Compatibility(errs, warns)
 
 

@@ -1,52 +1,166 @@
-"""Domain randomisation really changes the per-env models (Table II), and can be switched off."""
+"""Domain randomisation (Table II) by its physical effect: what the robot feels, not the arrays DR wrote.
+
+Each test measures the physics (torques, joint response, contact forces, slip) and compares it with values
+computed by hand from the drawn parameters; each switch off must leave every env the same.
+"""
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
+
+import pytest
 import torch
 
 from omninet_gym import make_cfg, make_env
+from omninet_gym.config import DomainRandCfg
+
+G = 9.81
 
 
-def test_startup_randomisation_changes_models():
-    env = make_env("jump", "go2", num_envs=64, seed=5)
-    b, idx, r = env.backend, env.backend.index, env.randomizer
-    base = idx.base_body_id
-    mass = b.model_field("body_mass")[:, base]
-    np.testing.assert_allclose(mass, env.model.body_mass[base] + r.payload.numpy(), atol=1e-5)
-    assert (
-        mass.std() > 1.0 and mass.min() >= env.model.body_mass[base] - 5 and mass.max() <= env.model.body_mass[base] + 5
-    )
-    ipos = b.model_field("body_ipos")[:, base, :2] - env.model.body_ipos[base, :2]
-    assert np.abs(ipos).max() <= 0.05 + 1e-9 and ipos.std() > 0.01
-    fr = b.model_field("geom_friction")[:, idx.foot_geom_ids, 0]
-    assert fr.min() >= 0.2 and fr.max() <= 1.25 and fr.std() > 0.1
-    assert np.allclose(fr, fr[:, :1])  # one coefficient per env, on all robot geoms
-    gain = b.model_field("actuator_gainprm")[:, :, 0] / env.robot.kp
-    kd = -b.model_field("actuator_biasprm")[:, :, 2] / env.robot.kd
-    np.testing.assert_allclose(gain, kd, atol=1e-6)
-    assert gain.min() >= 0.9 and gain.max() <= 1.1 and gain.std() > 0.02
-    # delays: 0 or 1 substep of 5 ms for the 0-4 ms range
-    assert set(r.delay_substeps.unique().tolist()) <= {0, 1} and r.delay_substeps.sum() > 0
-
-
-def test_heavier_robot_sits_lower():
-    """The payload reaches the physics: after settling, the heaviest env stands lower than the lightest."""
+def _env(n: int, seed: int = 0, motor: str = "dcmotor", **switches: bool):
+    """A play env (no noise) with only the named randomisations switched on."""
     cfg = make_cfg("jump", "go2", play=True)
-    cfg.randomization.payload = True
-    env = make_env("jump", "go2", num_envs=16, cfg=cfg, seed=1)
-    for _ in range(100):
-        env.step(torch.zeros(16, 12))
-    p = env.randomizer.payload
-    z = env.state.base_height
-    assert z[p.argmax()] < z[p.argmin()] - 0.01
+    cfg.motor = motor
+    cfg.randomization = dataclasses.replace(cfg.randomization, **switches)
+    return make_env("jump", "go2", num_envs=n, seed=seed, cfg=cfg)
 
 
-def test_play_config_disables_randomisation():
-    env = make_env("jump", "go2", num_envs=4, cfg=make_cfg("jump", "go2", play=True))
-    assert not env.randomizer.uses_delay
-    assert env.backend.model_field("body_mass")[:, env.backend.index.base_body_id].std() == 0
-    assert torch.equal(env.state.joint_pos, env.default_joint_pos.expand(4, 12))
+def _hold(env, qvel_joints: torch.Tensor | None = None) -> None:
+    """Every env at the home pose in the air (no contact), joints at rest or at ``qvel_joints`` (n, 12)."""
+    n = env.num_envs
+    qpos = env.default_qpos.expand(n, -1).clone()
+    qpos[:, 2] = 1.0
+    qvel = torch.zeros(n, env.model.nv)
+    if qvel_joints is not None:
+        qvel[:, 6:] = qvel_joints
+    env.write_state(torch.arange(n), qpos, qvel)
+
+
+def _torque_after_one_substep(env, targets: torch.Tensor) -> torch.Tensor:
+    """Torque the motors deliver in the first substep towards ``targets`` (computed at the state written)."""
+    env.backend.step(targets, 1, None)
+    return env.backend.state().joint_torque
+
+
+def _settle(env, seconds: float = 1.5):
+    for _ in range(round(seconds / env.step_dt)):
+        env.step(torch.zeros(env.num_envs, 12))
+    return env.state
+
+
+@pytest.mark.parametrize("motor", ["dcmotor", "ideal"])
+def test_motor_strength_scales_the_torque_at_a_fixed_error_and_speed(motor):
+    """tau = s (kp e - kd w) below saturation, in both parts of the PD law; no effect when switched off."""
+    kp, kd = 40.0, 1.2
+    on = _env(8, seed=3, motor=motor, motor_strength=True)
+    s = on.randomizer.motor_strength
+    assert s.std() > 0.02 and s.min() >= 0.9 and s.max() <= 1.1
+    e, w = 0.05, 1.5  # small error and speed: far below every torque limit
+    _hold(on)
+    tau = _torque_after_one_substep(on, on.default_joint_pos + e)
+    torch.testing.assert_close(tau, s * kp * e, rtol=2e-4, atol=1e-5)
+    _hold(on, torch.full((8, 12), w))
+    tau = _torque_after_one_substep(on, on.default_joint_pos.expand(8, 12))
+    torch.testing.assert_close(tau, -s * kd * w, rtol=2e-3, atol=1e-4)
+    off = _env(8, seed=3, motor=motor)
+    _hold(off)
+    tau = _torque_after_one_substep(off, off.default_joint_pos + e)
+    torch.testing.assert_close(tau, torch.full_like(tau, kp * e), rtol=2e-4, atol=1e-5)
+
+
+def test_motor_strength_scales_the_whole_torque_speed_line():
+    """dcmotor: a stronger motor has a proportionally higher line and the same no-load speed."""
+    env = _env(8, seed=4, motor_strength=True)
+    s = env.randomizer.motor_strength
+    w = torch.tensor([10.0, 10.0, 12.0] * 4).expand(8, 12)  # hip/thigh 10 rad/s, calf 12 rad/s, driving
+    _hold(env, w)
+    # targets at the upper joint limits: the PD demand exceeds the line (calf: 40 * 0.66 - 1.2 * 12 > 10.7 N m)
+    tau = _torque_after_one_substep(env, env.joint_range[:, 1].expand(8, 12))
+    line = torch.tensor([23.7 * (1 - 10 / 30.1), 23.7 * (1 - 10 / 30.1), 45.43 * (1 - 12 / 15.70)] * 4)
+    torch.testing.assert_close(tau, s * line, rtol=0.02, atol=0.0)
+
+
+def test_actuation_delay_lags_the_joint_response_by_the_drawn_substeps():
+    """A delayed env at 4 substeps per step follows exactly an undelayed one whose new target arrives d
+    substeps late; d = 0 is the immediate response."""
+    env = _env(4, actuation_delay=True)
+    env.randomizer.cfg.actuation_delay_range_s = (0.0, 0.004)
+    d = torch.tensor([0, 1, 2, 0])
+    _hold(env)
+    old, new = env.default_joint_pos.expand(4, 12), env.default_joint_pos + torch.tensor([0.0, 0.4, -0.4] * 4)
+    b = env.backend
+    b.step(new, 4, d)  # envs 0-2 with their delays
+    delayed = b.state().qpos[:3]
+    for k in range(3):  # env k replayed substep by substep: old target for d[k] substeps, then the new one
+        _hold(env)
+        for sub in range(4):
+            b.step(old if sub < int(d[k]) else new, 1, None)
+        torch.testing.assert_close(b.state().qpos[k], delayed[k], atol=1e-9, rtol=0)
+    # and the delay made a difference: env 2 moved less than env 0 in the first step
+    move = (delayed[:, 7:] - old[:3]).abs().sum(dim=1)
+    assert move[2] < 0.8 * move[0]
+
+
+def test_drawn_delays_cover_the_range_and_off_means_none():
+    env = _env(64, seed=2, actuation_delay=True)
+    assert set(env.randomizer.delay_substeps.unique().tolist()) == {0, 1}  # 0-4 ms at 5 ms substeps
+    assert not _env(4).randomizer.uses_delay
+
+
+def test_payload_changes_the_weight_on_the_feet():
+    """Standing still, the vertical ground force is the robot's weight: 15.019 kg + the drawn payload."""
+    env = _env(8, seed=1, payload=True)
+    s = _settle(env)
+    mass = s.foot_force[..., 2].abs().sum(dim=1) / G
+    torch.testing.assert_close(mass, 15.019 + env.randomizer.payload, rtol=0.01, atol=0.0)
+    off = _settle(_env(8, seed=1))
+    mass = off.foot_force[..., 2].abs().sum(dim=1) / G
+    torch.testing.assert_close(mass, torch.full_like(mass, 15.019), rtol=0.01, atol=0.0)
+
+
+def _centre_of_pressure_x(s) -> torch.Tensor:
+    """Body-x of the ground-force centre of pressure, relative to the base (= the CoM's projection at rest)."""
+    f = s.foot_force[..., 2].abs()
+    x = s.foot_pos_w[..., 0] - s.base_pos[:, None, 0]
+    return (f * x).sum(dim=1) / f.sum(dim=1)
+
+
+def test_com_shift_moves_the_centre_of_pressure():
+    """Standing still, the centre of pressure sits under the CoM: it moves with the drawn x shift."""
+    on = _env(8, seed=7, com_shift=True)
+    shift = on.randomizer.com_shift[:, 0]
+    cop_on = _centre_of_pressure_x(_settle(on))
+    cop_off = _centre_of_pressure_x(_settle(_env(8, seed=7)))
+    base_share = on.model.body_mass[on.backend.index.base_body_id] / 15.019  # only the base's CoM moves
+    torch.testing.assert_close(cop_on - cop_off, shift * base_share, atol=4e-3, rtol=0.0)
+    assert torch.allclose(cop_off, cop_off[:1].expand_as(cop_off), atol=1e-5)
+
+
+def test_friction_changes_how_far_a_pushed_robot_slides():
+    """Pushed sideways at 1.5 m/s while standing, low-friction robots slide their feet further."""
+    n = 16
+    env = _env(n, seed=0, friction=True)
+    mu = env.randomizer.friction
+    _settle(env, 1.0)
+    feet0 = env.state.foot_pos_w[..., 1].clone()
+    env.backend.set_base_velocity(torch.arange(n), torch.tensor([[0.0, 1.5]]).expand(n, 2))
+    for _ in range(10):
+        env.step(torch.zeros(n, 12))
+    slip = (env.state.foot_pos_w[..., 1] - feet0).abs().mean(dim=1)
+    corr = torch.corrcoef(torch.stack([mu, slip]))[0, 1]
+    assert corr < -0.6, (mu, slip)
+    assert slip[mu.argmin()] > 2 * slip[mu.argmax()]
+
+
+def test_every_switch_off_leaves_every_env_the_same():
+    """With randomisation off (``play``), every env's physics is identical."""
+    env = _env(4)
+    r = env.randomizer
+    assert not r.uses_delay and torch.equal(r.motor_strength, torch.ones(4, 12))
+    s = _settle(env, 0.5)
+    for t in (s.base_pos[:, 2], s.foot_force[..., 2], s.joint_pos):
+        assert torch.allclose(t, t[:1].expand_as(t), atol=1e-6)
+    assert DomainRandCfg().payload  # the training default has them on (see the tests above for their effects)
 
 
 def test_initial_state_noise():

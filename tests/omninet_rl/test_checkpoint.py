@@ -195,3 +195,22 @@ def test_find_latest_prefers_newest_run_with_a_checkpoint(tmp_path):
     assert resolve_checkpoint(str(old), exp) == old / "model_99.pt"
     with pytest.raises(CheckpointError, match="no checkpoint"):
         find_latest_checkpoint(tmp_path / "trot-go2")
+
+
+def test_other_motor_model_is_refused_unless_allowed(trained, tmp_path, one_thread):
+    """A checkpoint of another motor model (or one written before motors were recorded: ideal) is refused like
+    another robot; ``allow_motor_change`` (train.py --allow-motor-change) fine-tunes it with a warning."""
+    _, path = trained
+    ckpt = torch.load(path, weights_only=False)
+    assert ckpt["omninet"]["motor"] == "dcmotor"
+    ckpt["omninet"]["motor"] = "ideal"
+    other = tmp_path / "ideal.pt"
+    atomic_torch_save(ckpt, other)
+    with pytest.raises(CheckpointMismatchError, match="motor: checkpoint has 'ideal', this run has 'dcmotor'"):
+        make_runner(small_cfg(num_envs=4)).load(str(other))
+    del ckpt["omninet"]["motor"]  # legacy checkpoint
+    atomic_torch_save(ckpt, other)
+    with pytest.raises(CheckpointMismatchError, match="motor"):
+        make_runner(small_cfg(num_envs=4)).load(str(other))
+    with pytest.warns(UserWarning, match="trained with 'ideal' motors"):
+        make_runner(small_cfg(num_envs=4)).load(str(other), allow_motor_change=True)
