@@ -151,7 +151,7 @@ def search(robot: str, mode: str, num_envs: int, rounds: int, elite_frac: float,
     cfg.motor = motor
     env = make_env("jump", robot, num_envs=num_envs, cfg=cfg, seed=seed)
     g = torch.Generator().manual_seed(seed)
-    LOW, HIGH = search_box(mode)  # noqa: N806  (the module's box, widened for this mode)
+    LOW, HIGH = search_box(mode)  # the module box, widened for this mode
     mean = (LOW + HIGH) / 2
     std = (HIGH - LOW) / 3
     best: dict = {"score": -1e9}
