@@ -249,9 +249,7 @@ def run_eval(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, f
                                     yaw_rate=flags["yaw_rate"] or 0.0, height=h)]
         else:
             commands = parse_commands(args.commands)
-        cfg = EvalCfg(trials=args.trials, duration_s=args.duration, seed=args.eval_seed,
-                      randomize=not args.no_randomize, terrain=args.terrain, controller=args.controller,
-                      plots=not args.no_plots, terminations=args.terminations)
+        cfg = EvalCfg.from_args(args)
         out = Path(args.out) if args.out else default_out(args.task, args.robot)
         evaluate(agent, args.task, args.robot, commands, cfg, out, trot_agent=trot)
     except (PolicyError, ValueError) as e:
@@ -269,7 +267,7 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
     from omninet_rl.policy import require_compatible, trained_ranges
 
     env = make_env(args.task, args.robot, num_envs=args.num_envs, seed=args.seed,
-                   cfg=eval_env_cfg(args.task, args.robot, args.terrain, randomize=False))
+                   cfg=eval_env_cfg(args.task, args.robot, args.terrain, randomize=False, motor=args.motor))
     try:
         info = env.deployment_info()
         require_compatible(agent, info, args.task)
@@ -399,6 +397,8 @@ def print_metrics(trace: Any, env: Any, terminations: int, controller: bool, age
             "forward_distance", "lateral_distance", "jump_length_over_body", "yaw_per_jump_deg",
             "peak_torque_hip", "peak_torque_thigh", "peak_torque_calf",
             "peak_torque_ratio_hip", "peak_torque_ratio_thigh", "peak_torque_ratio_calf",
+            "peak_joint_speed_hip", "peak_joint_speed_thigh", "peak_joint_speed_calf",
+            "motor_limit_share_hip", "motor_limit_share_thigh", "motor_limit_share_calf",
             "estimator_rmse_height", "estimator_rmse_feet", "estimator_rmse_vel"]
     width = max(len(METRIC_LABELS[k]) for k in keys)
     for k in keys:

@@ -128,12 +128,20 @@ class EvalCfg:
     plots: bool = True
     """Write the PNGs (height over a jump, angles and torques with phase bands)."""
 
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> EvalCfg:
+        """From the flags of :func:`add_eval_args` (plus ``--terrain`` and ``--controller``)."""
+        return cls(trials=args.trials, duration_s=args.duration, seed=args.eval_seed, randomize=not args.no_randomize,
+                   terrain=args.terrain, controller=args.controller, plots=not args.no_plots,
+                   terminations=args.terminations, motor=args.motor)
+
 
 # -- recording ----------------------------------------------------------------------------------------------
 class Trace:
     """Per-step arrays of N robots, recorded right before each ``env.step`` (state s_k, estimate of s_k)."""
 
-    FIELDS = ("base_height", "base_xy", "speed", "yaw", "feet_z_body", "feet_height", "lin_vel_b", "q", "tau",
+    FIELDS = ("base_height", "base_xy", "speed", "yaw", "feet_z_body", "feet_height", "lin_vel_b", "q", "qd", "tau",
+              "at_limit",
               "phase", "contact", "touchdown", "success", "apex", "command", "user_command", "est", "target",
               "active", "mode", "net", "switched")
 
@@ -159,7 +167,11 @@ class Trace:
             "feet_height": s.foot_height,
             "lin_vel_b": s.base_lin_vel_b,
             "q": s.joint_pos,
+            "qd": s.joint_vel,
             "tau": s.joint_torque,
+            # delivering the most the motor allows at this speed (3 % of stall: the torque was computed at the
+            # last substep's start, the speed is read at its end)
+            "at_limit": env.motor_limits.at_limit(s.joint_vel, s.joint_torque, env.randomizer.motor_strength, 0.03),
             "phase": j.phase,
             "contact": j.contact,
             "touchdown": j.touchdown,
@@ -225,6 +237,10 @@ class JumpRecord:
     yaw_per_jump_deg: float
     peak_torque: list[float]
     """Max |tau| per joint (12, policy order) in the jump window."""
+    peak_joint_speed: list[float]
+    """Max |qdot| per joint (12) in the jump window [rad/s]."""
+    motor_limit_share: list[float]
+    """Share of the jump window's steps each joint (12) spends on its motor's torque-speed limit."""
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -279,6 +295,8 @@ def find_jumps(tr: dict[str, np.ndarray], env: int, dt: float, body_length: floa
             jump_length_over_leg=length / leg_length,
             yaw_per_jump_deg=math.degrees(yaw_turn),
             peak_torque=[float(x) for x in np.abs(tr["tau"][ts : we + 1]).max(axis=0)],
+            peak_joint_speed=[float(x) for x in np.abs(tr["qd"][ts : we + 1]).max(axis=0)],
+            motor_limit_share=[float(x) for x in np.asarray(tr["at_limit"][ts : we + 1], np.float64).mean(axis=0)],
         ))
         prev_td = td
     return out
@@ -290,8 +308,10 @@ JUMP_METRICS: tuple[str, ...] = (
 )
 TORQUE_METRICS: tuple[str, ...] = tuple(f"peak_torque_{j}" for j in JOINT_TYPES) + tuple(
     f"peak_torque_ratio_{j}" for j in JOINT_TYPES)
+MOTOR_METRICS: tuple[str, ...] = tuple(f"peak_joint_speed_{j}" for j in JOINT_TYPES) + tuple(
+    f"motor_limit_share_{j}" for j in JOINT_TYPES)
 RMSE_METRICS: tuple[str, ...] = ("estimator_rmse_height", "estimator_rmse_feet", "estimator_rmse_vel")
-ALL_METRICS: tuple[str, ...] = ("success_rate", *JUMP_METRICS, *TORQUE_METRICS, *RMSE_METRICS)
+ALL_METRICS: tuple[str, ...] = ("success_rate", *JUMP_METRICS, *TORQUE_METRICS, *MOTOR_METRICS, *RMSE_METRICS)
 """Every per-trial metric of ``eval.json`` (summarised as mean/std over trials)."""
 
 METRIC_LABELS: dict[str, str] = {
@@ -312,6 +332,12 @@ METRIC_LABELS: dict[str, str] = {
     "peak_torque_ratio_hip": "Hip / limit",
     "peak_torque_ratio_thigh": "Thigh / limit",
     "peak_torque_ratio_calf": "Calf / limit",
+    "peak_joint_speed_hip": "Hip speed [rad/s]",
+    "peak_joint_speed_thigh": "Thigh speed [rad/s]",
+    "peak_joint_speed_calf": "Calf speed [rad/s]",
+    "motor_limit_share_hip": "Hip on limit",
+    "motor_limit_share_thigh": "Thigh on limit",
+    "motor_limit_share_calf": "Calf on limit",
     "estimator_rmse_height": "Height RMSE [m]",
     "estimator_rmse_feet": "Feet RMSE [m]",
     "estimator_rmse_vel": "Velocity RMSE [m/s]",
@@ -337,8 +363,13 @@ def trial_metrics(tr: dict[str, np.ndarray], jumps: list[JumpRecord], torque_lim
             per_jump = peaks.max(axis=1)
             m[f"peak_torque_{name}"] = float(per_jump.mean())
             m[f"peak_torque_ratio_{name}"] = float((peaks / torque_limits[t::3]).max(axis=1).mean())
+            speeds = np.array([j.peak_joint_speed for j in jumps])[:, t::3]
+            m[f"peak_joint_speed_{name}"] = float(speeds.max(axis=1).mean())
+            shares = np.array([j.motor_limit_share for j in jumps])[:, t::3]
+            m[f"motor_limit_share_{name}"] = float(shares.mean())  # over jumps and the four legs
         else:
-            m[f"peak_torque_{name}"] = m[f"peak_torque_ratio_{name}"] = float("nan")
+            for k in ("peak_torque_", "peak_torque_ratio_", "peak_joint_speed_", "motor_limit_share_"):
+                m[k + name] = float("nan")
     est, tgt = tr["est"][start_step:], tr["target"][start_step:]
     m["estimator_rmse_height"] = _rmse(est[:, 0] - tgt[:, 0])
     m["estimator_rmse_feet"] = _rmse(est[:, 3:7] - tgt[:, 3:7])
@@ -503,7 +534,8 @@ def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: 
                 "metrics": m,
                 "jumps": [dataclasses.asdict(j) for j in jumps],
             })
-        facts = {"dt": dt, "settle_steps": settle, "body_length": bl, "leg_length": ll, "torque_limits": lim.tolist()}
+        facts = {"dt": dt, "settle_steps": settle, "body_length": bl, "leg_length": ll, "torque_limits": lim.tolist(),
+                 "motor": env.motor_limits.to_dict()}
         return results, trace, facts
     finally:
         env.close()
@@ -638,6 +670,11 @@ def markdown_report(report: dict[str, Any]) -> str:
         "",
         _table(report, list(TORQUE_METRICS), 2),
         "",
+        f"## Motors ({facts.get('motor', {}).get('model', '?')}): peak joint speeds and share of jump steps on the "
+        "torque-speed limit",
+        "",
+        _table(report, list(MOTOR_METRICS), 3),
+        "",
         "## Estimator RMSE (all steps after settling)",
         "",
         _table(report, list(RMSE_METRICS), 4),
@@ -725,9 +762,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.trot_policy or args.trot_checkpoint:
             trot = load_agent("trained", robot=args.robot, task="trot", checkpoint=args.trot_checkpoint,
                               policy=args.trot_policy, log_root=args.log_root)
-        cfg = EvalCfg(trials=args.trials, duration_s=args.duration, seed=args.eval_seed,
-                      randomize=not args.no_randomize, terrain=args.terrain, controller=args.controller,
-                      plots=not args.no_plots, terminations=args.terminations, motor=args.motor)
+        cfg = EvalCfg.from_args(args)
         out = Path(args.out) if args.out else default_out(args.task, args.robot)
         evaluate(agent, args.task, args.robot, commands, cfg, out, trot_agent=trot)
     except (PolicyError, ValueError) as e:

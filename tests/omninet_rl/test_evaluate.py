@@ -32,6 +32,8 @@ def synthetic_trace(yaw_total_deg: float = 270.0) -> dict[str, np.ndarray]:
         "speed": np.full(t, 0.1),
         "feet_z_body": np.full(t, -0.3),
         "tau": np.ones((t, 12)),
+        "qd": np.zeros((t, 12)),
+        "at_limit": np.zeros((t, 12), dtype=bool),
         "command": np.tile([1.0, 0.0, 0.0, 0.6], (t, 1)),
         "est": np.zeros((t, 10)),
         "target": np.zeros((t, 10)),
@@ -54,6 +56,9 @@ def synthetic_trace(yaw_total_deg: float = 270.0) -> dict[str, np.ndarray]:
     tr["feet_z_body"][20] = -0.05  # maximum tuck
     tr["tau"][38, 2] = 40.0  # landing peak on FL calf
     tr["tau"][47, 1] = 99.0  # after the window
+    tr["qd"][12, 2] = -14.0  # take-off: FL calf extends fast
+    tr["qd"][47, 2] = 30.0  # after the window: not counted
+    tr["at_limit"][10:13, 2] = True  # FL calf on its motor limit for the 3 take-off steps of a 34-step window
     return tr
 
 
@@ -71,6 +76,8 @@ def test_find_jumps_metric_definitions():
     assert j.jump_length_over_leg == pytest.approx(j.jump_length / 0.4)
     assert j.yaw_per_jump_deg == pytest.approx(270.0, abs=1e-6)  # unwrapped through +-180
     assert j.peak_torque[2] == pytest.approx(40.0) and j.peak_torque[1] == pytest.approx(1.0)
+    assert j.peak_joint_speed[2] == pytest.approx(14.0) and j.peak_joint_speed[5] == 0.0
+    assert j.motor_limit_share[2] == pytest.approx(3 / 34) and j.motor_limit_share[1] == 0.0
 
 
 def test_find_jumps_skips_settling_and_sags():
@@ -91,6 +98,8 @@ def test_trial_metrics_and_summary():
     assert m["success_rate"] == 1.0
     assert m["peak_torque_calf"] == pytest.approx(40.0)
     assert m["peak_torque_ratio_calf"] == pytest.approx(40.0 / 45.43)
+    assert m["peak_joint_speed_calf"] == pytest.approx(14.0)
+    assert m["motor_limit_share_calf"] == pytest.approx(3 / 34 / 4)  # one of four calves
     assert m["estimator_rmse_height"] == pytest.approx(0.01)
     none = ev.trial_metrics(tr, [], limits)
     assert none["success_rate"] == 0.0 and math.isnan(none["apex_height"])
