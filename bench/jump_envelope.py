@@ -8,8 +8,8 @@ Runs in the package's own env (kp 40 / kd 1.2, targets clipped to the joint limi
 limits), without randomisation. A profile is: stand 0.5 s, ramp to a crouch pose over T_c steps, hold a push pose
 for T_p steps, tuck to the aerial IK pose, then hold the landing pose (q^) from the apex on. Crouch and push poses
 have separate front/rear (thigh, calf) values. Three more parameters shape the push for the directional modes:
-``lean`` (added to every thigh in the push: legs swing back, the body goes forward), ``side`` (added to every hip
-with the right legs mirrored: the feet push sideways) and ``twist`` (front hips +, rear hips -: a yaw moment); the
+``lean`` (added to every thigh in the push: legs swing back, the body goes forward), ``side`` (added to every hip:
+all feet swing the same way, the body is pushed the other) and ``twist`` (front hips +, rear hips -: a yaw moment); the
 vertical mode keeps them at 0. The cross-entropy method searches the parameters; every env is one candidate.
 
 A candidate counts only if it lands without terminating and stays up for 1 s after touch-down, and its flight
@@ -36,8 +36,8 @@ LOW = torch.tensor([0.6, -2.40, 0.8, -2.40, -0.6, -2.0, -0.4, -2.0, 4.0, 2.0, 0.
 HIGH = torch.tensor([1.5, -1.40, 1.7, -1.40, 1.0, -0.84, 1.2, -0.84, 30.0, 14.0, 0.0, 0.0, 0.0])
 SHAPING = {"vertical": (), "forward": (10,), "lateral": (11,), "yaw": (12,)}
 """Push-shaping parameters each mode searches (lean, side, twist)."""
-SHAPING_BOX = {10: (-0.8, 0.4), 11: (0.0, 1.0), 12: (0.0, 1.0)}
-"""Their ranges [rad]: lean (negative: legs back), side (left hips out), twist (front hips +, rear hips -)."""
+SHAPING_BOX = {10: (-0.8, 0.4), 11: (-1.0, 1.0), 12: (0.0, 1.0)}
+"""Their ranges [rad]: lean (negative: legs back), side (every hip), twist (front hips +, rear hips -)."""
 SETTLE = 25
 MODES = ("vertical", "forward", "lateral", "yaw")
 
@@ -61,8 +61,7 @@ def profile_targets(env, p: torch.Tensor, t: int, airborne: torch.Tensor, descen
             push[:, 3 * leg + 1], push[:, 3 * leg + 2] = p[:, 4 + ti], p[:, 4 + ci]
     for leg in range(4):
         push[:, 3 * leg + 1] += p[:, 10]  # lean
-        sign = 1.0 if leg in (0, 2) else -1.0  # left legs: +hip is outward
-        push[:, 3 * leg] += sign * p[:, 11]  # side
+        push[:, 3 * leg] += p[:, 11]  # side: every foot towards +y (outward left, inward right)
         push[:, 3 * leg] += (1.0 if leg < 2 else -1.0) * p[:, 12]  # twist
     tc, tp = p[:, 8].round(), p[:, 9].round()
     k = torch.full((n,), float(t - SETTLE))
@@ -135,7 +134,7 @@ def evaluate(env, p: torch.Tensor, max_tilt: float, steps: int, record: bool = F
 
 
 def score_of(mode: str, out: dict[str, torch.Tensor]) -> torch.Tensor:
-    return {"vertical": out["apex"], "forward": out["distance"], "lateral": out["lateral"],
+    return {"vertical": out["apex"], "forward": out["distance"], "lateral": out["lateral"].abs(),
             "yaw": out["turn"]}[mode]
 
 

@@ -16,25 +16,18 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
-from omninet_robots import FOOT_NAMES, JOINT_NAMES, check_motor, get_robot
+from omninet_robots import JOINT_NAMES, check_motor, get_robot
 from tensordict import TensorDict
 
 from . import terminations as T
-from .commands import COMMAND_NAMES, CommandManager
+from .commands import CommandManager
 from .config import CurriculumCfg, EnvCfg
 from .curriculum import assist_fraction, assist_velocity, command_scale
+from .deployment import deployment_info
 from .jump import JumpTracker
 from .kinematics import IKTargetsCfg, phase_pose_targets
 from .motors import motor_limits
-from .observations import (
-    ESTIMATE_LAYOUT,
-    POLICY_LAYOUT,
-    HeightScan,
-    History,
-    estimator_target,
-    layout_slices,
-    policy_obs,
-)
+from .observations import POLICY_LAYOUT, HeightScan, History, estimator_target, policy_obs
 from .randomization import DomainRandomizer
 from .rewards import RewardManager
 from .robot_state import RobotState
@@ -416,36 +409,6 @@ class OmniJumpEnv(gym.Env):
 
     # -- deployment ----------------------------------------------------------------------------------------
     def deployment_info(self) -> dict[str, Any]:
-        """Everything a deployed policy needs to build its inputs and use its outputs (written by export)."""
-        o = self.cfg.observations
-        policy_layout = []
-        for name, _size, scale in POLICY_LAYOUT:
-            start, stop = layout_slices(POLICY_LAYOUT)[name]
-            policy_layout.append(
-                {"name": name, "start": start, "stop": stop, "scale": getattr(o, scale) if scale else 1.0}
-            )
-        est = [{"name": n, "start": a, "stop": b} for n, (a, b) in layout_slices(ESTIMATE_LAYOUT).items()]
-        return {
-            "robot": self.robot.name,
-            "task": self.cfg.task,
-            "joint_names": list(JOINT_NAMES),
-            "foot_names": list(FOOT_NAMES),
-            "default_joint_pos": list(self.robot.default_joint_pos),
-            "kp": self.robot.kp,
-            "kd": self.robot.kd,
-            "motor": self.motor_limits.to_dict(),
-            "action_scale": self.cfg.actions.scale,
-            "action_clip": self.cfg.actions.clip,
-            "joint_limits": self.joint_range.tolist(),
-            "control_dt": self.step_dt,
-            "sim_dt": self.cfg.sim.dt,
-            "policy_obs_layout": policy_layout,
-            "policy_obs_dim": sum(n for _, n, _ in POLICY_LAYOUT),
-            "history_length": o.history_length,
-            "history_order": "oldest first, current frame last",
-            "estimate_layout": est,
-            "estimate_xy_frame": self.cfg.observations.estimator_xy,
-            "command_names": list(COMMAND_NAMES),
-            "command_ranges": self.commands.ranges().tolist(),
-            "jump_min_height": self.cfg.commands.jump_min_height,
-        }
+        """Everything a deployed policy needs to build its inputs and use its outputs (``omninet_gym.deployment``;
+        written by export)."""
+        return deployment_info(self.cfg, self.joint_range.tolist(), self.motor_limits, self.commands.ranges().tolist())

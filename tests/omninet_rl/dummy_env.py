@@ -1,15 +1,17 @@
 """A tiny stand-in for the OmniNet MuJoCo env, with exactly the real env's contract.
 
-The learner tests run against this so they never depend on MuJoCo or on ``omninet_gym``. Dynamics are random
+The learner tests run against this so their dynamics never depend on MuJoCo; its deployment contract is the real
+one (built by ``omninet_gym.deployment`` from the task config and the robot model). Dynamics are random
 but learnable: a hidden state ``s`` evolves as ``tanh(A s + B a)``; the proprioceptive observation, the height
 scan and the estimator target are fixed linear maps of ``s`` (so the target is recoverable from the history);
 the reward is highest when the action matches a fixed function of the target (so knowing the estimate helps).
-Every step returns fresh tensors (see rsl_rl_notes.md §1, "return fresh tensors").
+Every step returns fresh tensors (rsl-rl keeps references to them in its storage).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import torch
 from tensordict import TensorDict
@@ -116,34 +118,8 @@ class DummyOmniEnv:
         return self.get_observations(), reward, terminated, truncated, extras
 
     def deployment_info(self) -> dict:
-        """JSON-serialisable description a deployment needs (same keys as the real env)."""
-        names = ["ang_vel", "gravity", "cmd_vel_xy", "cmd_yaw_rate", "cmd_height", "joint_pos", "joint_vel", "action"]
-        sizes = [3, 3, 2, 1, 1, 12, 12, 12]
-        scales = [0.25, 1.0, 2.0, 0.25, 2.0, 1.0, 0.05, 1.0]
-        layout, start = [], 0
-        for n, k, s in zip(names, sizes, scales):
-            layout.append({"name": n, "slice": [start, start + k], "scale": s})
-            start += k
-        return {
-            "robot": self.cfg.robot,
-            "task": self.cfg.task,
-            "joint_names": list(JOINT_NAMES),
-            "default_joint_pos": [-0.05, 0.8, -1.5, 0.05, 0.8, -1.5, -0.05, 1.0, -1.5, 0.05, 1.0, -1.5],
-            "kp": 40.0,
-            "kd": 1.2,
-            "action_scale": 0.25,
-            "control_dt": self.step_dt,
-            "observation": {"dim": OBS_DIM, "layout": layout},
-            "history_length": HISTORY_LENGTH,
-            "estimate": {
-                "dim": TARGET_DIM,
-                "names": [
-                    *("base_z", "base_x", "base_y"),
-                    *("foot_z_FL", "foot_z_FR", "foot_z_RL", "foot_z_RR"),
-                    *("lin_vel_x", "lin_vel_y", "lin_vel_z"),
-                ],
-            },
-        }
+        """The real contract of this task and robot (``omninet_gym.deployment``), as the MuJoCo env writes it."""
+        return _real_contract(self.cfg.task, self.cfg.robot)
 
     def close(self) -> None:
         """Nothing to release."""
@@ -169,3 +145,19 @@ class DummyOmniEnv:
 def make_dummy_env(task: str = "jump", robot: str = "go2", num_envs: int = 8, device: str = "cpu", seed: int = 0):
     """Factory with the same keyword arguments train.py passes to gym.make."""
     return DummyOmniEnv(num_envs=num_envs, device=device, seed=seed, task=task, robot=robot)
+
+
+@functools.lru_cache(maxsize=8)
+def _real_contract(task: str, robot: str) -> dict:
+    import mujoco
+    from omninet_robots import get_robot
+
+    from omninet_gym.commands import CommandManager
+    from omninet_gym.deployment import deployment_info
+    from omninet_gym.motors import motor_limits
+    from omninet_gym.tasks import make_cfg
+
+    cfg = make_cfg(task, robot)
+    model = mujoco.MjModel.from_xml_path(str(get_robot(robot).scene_path("flat", cfg.motor)))
+    ranges = CommandManager(cfg.commands, 1, 0.02, torch.device("cpu"), torch.Generator()).ranges().tolist()
+    return deployment_info(cfg, model.jnt_range[1:].tolist(), motor_limits(model), ranges)

@@ -90,3 +90,22 @@ def test_bf16_update_runs(one_thread):
     fill_rollout(runner)
     stats = runner.alg.update()
     assert all(torch.isfinite(torch.tensor(v)) for v in stats.values())
+
+
+def test_beta_weights_the_two_losses_exactly(rollout, one_thread):
+    """Eq. 4 as values: β=0 -> L_policy alone (surrogate + c_v value - c_e entropy), β=1 -> L_reg alone, and the
+    β=0.5 loss their mean."""
+    runner, batch = rollout
+    alg = runner.alg
+    out = {}
+    for beta in (0.0, 1.0, 0.5):
+        alg.estimator_beta = beta
+        with torch.no_grad():
+            loss, stats = alg.compute_loss(batch, adapt_lr=False)
+        out[beta] = (float(loss), stats)
+    s = out[0.0][1]
+    policy = float(s["surrogate"]) + alg.value_loss_coef * float(s["value"]) - alg.entropy_coef * float(s["entropy"])
+    assert out[0.0][0] == pytest.approx(policy, rel=1e-5, abs=1e-7)
+    assert out[1.0][0] == pytest.approx(float(out[1.0][1]["estimator"]), rel=1e-6)
+    assert float(out[1.0][1]["estimator"]) > 0 and abs(policy - float(out[1.0][1]["estimator"])) > 1e-3
+    assert out[0.5][0] == pytest.approx(0.5 * out[0.0][0] + 0.5 * out[1.0][0], rel=1e-5)

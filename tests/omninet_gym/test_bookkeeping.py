@@ -1,0 +1,193 @@
+"""Bookkeeping the env does every step, checked against independent computations: reward sums and episode logs,
+frames and signs of the tracking terms, pose targets reaching their own terms, command resampling, time-outs vs
+terminations, pushes, the roll limit, and the success band to the millimetre."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from omninet_gym import Phase, make_cfg, make_env
+from omninet_gym import rewards as R
+from omninet_gym.config import reward_terms
+from omninet_gym.kinematics import IKTargetsCfg, phase_pose_targets
+from omninet_gym.observations import POLICY_LAYOUT, layout_slices
+
+
+def _play_env(n: int = 2, **over):
+    cfg = make_cfg("jump", "go2", play=True)
+    for k, v in over.items():
+        section, field = k.split("__")
+        setattr(getattr(cfg, section), field, v)
+    return make_env("jump", "go2", num_envs=n, cfg=cfg, seed=0)
+
+
+def _yawed(env, yaw: float, lin_vel_w=(0.0, 0.0, 0.0), wz: float = 0.0, z: float = 1.0):
+    """qpos/qvel of every env: base at height z, yaw ``yaw``, world linear velocity, body yaw rate."""
+    n = env.num_envs
+    qpos = env.default_qpos.expand(n, -1).clone()
+    qpos[:, 2] = z
+    qpos[:, 3:7] = torch.tensor([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+    qvel = torch.zeros(n, env.model.nv)
+    qvel[:, :3] = torch.tensor(lin_vel_w)
+    qvel[:, 5] = wz
+    return qpos, qvel
+
+
+# -- rewards ---------------------------------------------------------------------------------------------------
+def test_total_reward_and_episode_log_match_an_independent_sum(monkeypatch):
+    """Total = sum of weight * term * dt from the term functions and the config's weights; Episode_Reward/<term> =
+    the episode's sum of that term / the episode length in seconds (Isaac Lab convention), at its time-out."""
+    env = _play_env(2, terminations__episode_length_s=0.3)  # 15 steps
+    weights = {k: t.weight for k, t in reward_terms(env.cfg.rewards).items() if t.weight != 0}
+    funcs = {k: (t.func, t.params) for k, t in reward_terms(env.cfg.rewards).items()}
+    sums = {k: torch.zeros(2) for k in weights}
+    totals: list[torch.Tensor] = []
+    compute = env.reward_manager.compute
+
+    def spy(e):
+        total = torch.zeros(2)
+        for k, w in weights.items():
+            f, params = funcs[k]
+            v = f(e, **params) * w * e.step_dt
+            sums[k] += v
+            total += v
+        totals.append(total)
+        return compute(e)
+
+    monkeypatch.setattr(env.reward_manager, "compute", spy)
+    env.set_commands(torch.tensor([0.3, 0.0, 0.5, 0.5]))
+    g = torch.Generator().manual_seed(3)
+    for t in range(15):
+        _, reward, term, trunc, extras = env.step(0.3 * torch.randn(2, 12, generator=g))
+        torch.testing.assert_close(reward, totals[-1], rtol=1e-5, atol=1e-7)
+        assert not term.any()
+    assert trunc.all()
+    log = extras["log"]
+    assert {f"Episode_Reward/{k}" for k in weights} <= set(log)
+    for k, s in sums.items():
+        assert log[f"Episode_Reward/{k}"] == pytest.approx(float(s.mean()) / 0.3, rel=1e-5, abs=1e-8), k
+    assert any(abs(float(s.mean())) > 1e-4 for s in sums.values())  # the episode earned something
+    for k in weights:  # the sums restart with the new episode
+        assert float(env.reward_manager.episode_sums[k].abs().max()) == 0.0
+
+
+# -- frames and signs ------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("yaw", [math.pi / 2, -math.pi / 2])
+def test_lin_vel_tracking_in_the_heading_frame_at_quarter_turns(yaw):
+    """A robot facing +-90 deg and moving along its own nose at 1 m/s tracks a forward command exactly; a mirrored
+    frame rotation would read it as moving backwards (reward e^-16)."""
+    env = _play_env(1)
+    nose = (math.cos(yaw), math.sin(yaw), 0.0)
+    env.write_state(torch.tensor([0]), *_yawed(env, yaw, lin_vel_w=nose))
+    env.set_commands(torch.tensor([1.0, 0.0, 0.0, 0.5]))
+    assert float(R.lin_vel_tracking(env)[0]) == pytest.approx(1.0, abs=1e-5)
+    env.set_commands(torch.tensor([0.0, 0.5, 0.0, 0.5]))  # leftward command: error (-1, 0.5)
+    assert float(R.lin_vel_tracking(env)[0]) == pytest.approx(math.exp(-4 * 1.25), rel=1e-4)
+
+
+def test_yaw_rate_sign_through_observation_reward_and_heading():
+    """+yaw rate = counter-clockwise seen from above: the command column is +0.25 w, the reward pays a body spinning
+    at +w, and the heading the evaluation differentiates grows."""
+    env = _play_env(1)
+    env.write_state(torch.tensor([0]), *_yawed(env, 0.0, wz=0.8, z=2.0))
+    env.set_commands(torch.tensor([0.0, 0.0, 0.8, 0.5]))
+    col = layout_slices(POLICY_LAYOUT)["yaw_rate_cmd"][0]
+    assert float(env.get_observations()["policy"][0, col]) == pytest.approx(0.2)
+    assert float(R.ang_vel_tracking(env)[0]) == pytest.approx(1.0, abs=1e-5)
+    yaw0 = float(env.state.yaw[0])
+    env.step(torch.zeros(1, 12))  # airborne: nothing stops the spin
+    assert float(env.state.yaw[0]) - yaw0 == pytest.approx(0.8 * env.step_dt, rel=0.1)
+    env.set_commands(torch.tensor([0.0, 0.0, -0.8, 0.5]))
+    assert float(R.ang_vel_tracking(env)[0]) == pytest.approx(math.exp(-4 * 1.6**2), rel=1e-3)
+
+
+# -- pose targets ------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize(("term", "target", "phase"), [
+    ("joint_angle_aerial", "aerial", Phase.FLIGHT_ASCENDING),
+    ("joint_angle_prelanding", "pre_landing", Phase.FLIGHT_DESCENDING),
+    ("joint_angle_landing", "landing", Phase.LANDING),
+])
+def test_each_pose_term_measures_its_own_ik_target(term, target, phase):
+    """At a known joint configuration, each term = L1 distance to its phase's target from the IK (paper eq. 6)."""
+    env = _play_env(1)
+    expected_targets = phase_pose_targets(env.robot, IKTargetsCfg.for_robot("go2"))
+    q = env.default_joint_pos + torch.linspace(-0.3, 0.3, 12)
+    qpos, qvel = _yawed(env, 0.0)
+    qpos[:, 7:] = q
+    env.write_state(torch.tensor([0]), qpos, qvel)
+    env.jump.phase = torch.tensor([int(phase)])
+    want = float((q - torch.tensor(expected_targets[target], dtype=torch.float32)).abs().sum())
+    assert float(getattr(R, term)(env)[0]) == pytest.approx(want, rel=1e-5)
+    others = {"aerial", "pre_landing", "landing"} - {target}
+    for o in others:  # the targets differ, so a swapped target would give another value
+        assert abs(float((q - torch.tensor(expected_targets[o])).abs().sum()) - want) > 1e-3
+
+
+# -- commands, time-outs, pushes, roll -------------------------------------------------------------------------
+def test_commands_are_redrawn_exactly_at_the_resampling_period():
+    env = _play_env(4, commands__resampling_time_s=0.1)  # every 5 steps
+    env.commands.resample_steps = 5
+    changes = []
+    prev = env.commands.command.clone()
+    for t in range(1, 16):
+        env.step(torch.zeros(4, 12))
+        now = env.commands.command.clone()
+        changes.append(bool((now != prev).any()))
+        prev = now
+    assert [t for t, c in enumerate(changes, start=1) if c] == [5, 10, 15]
+
+
+def test_a_fall_on_the_last_step_is_a_termination_not_a_time_out():
+    env = _play_env(2, terminations__episode_length_s=0.2)  # 10 steps
+    for _ in range(9):
+        env.step(torch.zeros(2, 12))
+    qpos, qvel = _yawed(env, 0.0, z=2.0)
+    qpos[:, 3:7] = torch.tensor([math.cos(1.4), math.sin(1.4), 0.0, 0.0])  # roll 2.8 rad: upside down
+    env.write_state(torch.tensor([0]), qpos[:1], qvel[:1])
+    _, _, term, trunc, extras = env.step(torch.zeros(2, 12))
+    assert term.tolist() == [True, False] and trunc.tolist() == [False, True]
+    assert extras["time_outs"].tolist() == [False, True]
+
+
+@pytest.mark.parametrize(("roll", "ends"), [(2.3, False), (2.5, True)])
+def test_roll_limit(roll, ends):
+    env = _play_env(1)
+    qpos, qvel = _yawed(env, 0.0, z=2.0)
+    qpos[:, 3:7] = torch.tensor([math.cos(roll / 2), math.sin(roll / 2), 0.0, 0.0])
+    env.write_state(torch.tensor([0]), qpos, qvel)
+    _, _, term, _, _ = env.step(torch.zeros(1, 12))
+    assert bool(term[0]) is ends
+
+
+def test_pushes_set_the_planar_velocity_on_their_interval():
+    """Every push_interval_s, after the step's state is read, each env's planar base velocity is overwritten by its
+    own draw in +-push_velocity; between pushes the physics is left alone."""
+    env = _play_env(8, randomization__push=True, randomization__push_interval_s=0.1)  # every 5 steps
+    pushed = []
+    for _ in range(10):
+        env.step(torch.zeros(8, 12))
+        physics = env.state.base_lin_vel_w[:, :2]  # read before the push
+        now = env.backend.state().qvel[:, :2]
+        if not torch.allclose(now, physics, atol=1e-6):
+            pushed.append(env.common_step_counter)
+            assert float(now.abs().max()) <= 1.0 + 1e-6 and float(now.std()) > 0.1
+    assert pushed == [5, 10]
+
+
+def test_success_band_to_the_millimetre():
+    """The +-0.04 m rule (eq. 5) resolved to 1 mm: 0.039 off succeeds, 0.041 off fails, on both sides."""
+    from omninet_gym.config import JumpCfg
+    from omninet_gym.jump import JumpTracker
+
+    tr = JumpTracker(JumpCfg(), 4, 0.02, 0.34, torch.device("cpu"))
+    cmd = torch.tensor([0.60, 0.60, 0.60, 0.60])
+    apex = cmd + torch.tensor([0.039, -0.039, 0.041, -0.041])
+    feet, air, ground = torch.full((4, 4), 50.0), torch.zeros(4, 4), torch.full((4,), 0.34)
+    jump = torch.ones(4, dtype=torch.bool)
+    for f, h in ((feet, ground), (feet, ground), (air, ground), (air, apex), (air, ground), (feet, ground)):
+        tr.update(f, h, torch.zeros(4), torch.zeros(4, 2), cmd, jump)
+    assert tr.touchdown.all()
+    assert tr.success.tolist() == [True, True, False, False]
