@@ -60,7 +60,7 @@ def test_total_reward_and_episode_log_match_an_independent_sum(monkeypatch):
     monkeypatch.setattr(env.reward_manager, "compute", spy)
     env.set_commands(torch.tensor([0.3, 0.0, 0.5, 0.5]))
     g = torch.Generator().manual_seed(3)
-    for t in range(15):
+    for _ in range(15):
         _, reward, term, trunc, extras = env.step(0.3 * torch.randn(2, 12, generator=g))
         torch.testing.assert_close(reward, totals[-1], rtol=1e-5, atol=1e-7)
         assert not term.any()
@@ -132,7 +132,7 @@ def test_commands_are_redrawn_exactly_at_the_resampling_period():
     env.commands.resample_steps = 5
     changes = []
     prev = env.commands.command.clone()
-    for t in range(1, 16):
+    for _ in range(15):
         env.step(torch.zeros(4, 12))
         now = env.commands.command.clone()
         changes.append(bool((now != prev).any()))
