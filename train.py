@@ -4,6 +4,7 @@
     python train.py --task jump --num-envs 64 --max-iterations 3   # smoke run
     python train.py --task jump --resume latest                    # continue the newest jump-go2 run
     torchrun --nproc_per_node=4 train.py --task jump --device cuda # multi-GPU (rsl-rl's own NCCL support)
+    torchrun --nproc_per_node=2 train.py --task jump --device cpu  # the same all-reduce path on CPU processes (gloo)
 
 Each run writes ``logs/<task>-<robot>/<timestamp>_<name>/``: ``config.yaml`` (the resolved configuration),
 TensorBoard events, ``model_<it>.pt`` checkpoints (atomic) and ``exported/policy.{onnx,pt,json}`` after each save.
@@ -121,20 +122,20 @@ def build_parser() -> argparse.ArgumentParser:
 def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | None = None) -> DistInfo:
     """Per-rank device and seed from torchrun's WORLD_SIZE / RANK / LOCAL_RANK (rsl-rl reads the same vars).
 
-    rsl-rl requires ``device == f"cuda:{LOCAL_RANK}"`` and NCCL, so a distributed run must ask for CUDA.
+    On CUDA rsl-rl requires ``device == f"cuda:{LOCAL_RANK}"`` (NCCL); on the CPU every rank uses ``cpu`` and the
+    gradients are all-reduced over gloo (``OmniNetRunner``), the same code path otherwise.
     """
     env = os.environ if environ is None else environ
     world_size = int(env.get("WORLD_SIZE", "1"))
     if world_size <= 1:
         return DistInfo(device=device, seed=seed, rank=0, local_rank=0, world_size=1)
     rank, local_rank = int(env.get("RANK", "0")), int(env.get("LOCAL_RANK", "0"))
-    if not device.startswith("cuda"):
-        raise SystemExit(f"error: torchrun with WORLD_SIZE={world_size} needs --device cuda (rsl-rl uses NCCL), "
-                         f"got --device {device}")
+    if not (device.startswith("cuda") or device == "cpu"):
+        raise SystemExit(f"error: torchrun with WORLD_SIZE={world_size} needs --device cuda or cpu, got {device}")
     if not 0 <= local_rank < world_size or not 0 <= rank < world_size:
         raise SystemExit(f"error: bad torchrun ranks RANK={rank} LOCAL_RANK={local_rank} WORLD_SIZE={world_size}")
-    return DistInfo(device=f"cuda:{local_rank}", seed=seed + rank, rank=rank, local_rank=local_rank,
-                    world_size=world_size)
+    rank_device = "cpu" if device == "cpu" else f"cuda:{local_rank}"
+    return DistInfo(device=rank_device, seed=seed + rank, rank=rank, local_rank=local_rank, world_size=world_size)
 
 
 def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,

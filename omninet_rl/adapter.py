@@ -227,7 +227,7 @@ class EstimatorPPO(PPO):
     actor: EstimatorActorModel
 
     def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
-                 **kwargs: Any) -> None:
+                 fused_optimizer: bool = False, **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
         if kwargs.get("rnd_cfg") or kwargs.get("symmetry_cfg"):
@@ -244,6 +244,9 @@ class EstimatorPPO(PPO):
             )
         super().__init__(actor, critic, storage, **kwargs)
         self.estimator_beta = float(estimator_beta)
+        if fused_optimizer and kwargs.get("optimizer", "adam") == "adam":  # same rule, one kernel per step
+            params = list(self.actor.parameters()) + list(self.critic.parameters())
+            self.optimizer = torch.optim.Adam(params, lr=self.learning_rate, fused=True)
         self.critic_warmup_updates = 0
         """Updates left that train only the value function (a critic fitted to a policy loaded without one)."""
 
@@ -438,6 +441,25 @@ class OmniNetRunner(OnPolicyRunner):
         self.export_on_save = export_on_save
         self._last_export: tuple[str, int] | None = None
         self.add_git_repo_to_log(__file__)
+
+    def _configure_multi_gpu(self) -> None:
+        """rsl-rl's multi-GPU set-up, and on the CPU the same with gloo: ranks all-reduce their gradients over
+        processes, so the distributed path runs (and is tested) without GPUs."""
+        if int(os.getenv("WORLD_SIZE", "1")) <= 1 or str(self.device) != "cpu":
+            super()._configure_multi_gpu()
+            return
+        self.gpu_world_size = int(os.environ["WORLD_SIZE"])
+        self.is_distributed = True
+        self.gpu_local_rank = int(os.getenv("LOCAL_RANK", "0"))
+        self.gpu_global_rank = int(os.getenv("RANK", "0"))
+        if not (0 <= self.gpu_local_rank < self.gpu_world_size and 0 <= self.gpu_global_rank < self.gpu_world_size):
+            raise ValueError(f"bad ranks RANK={self.gpu_global_rank} LOCAL_RANK={self.gpu_local_rank} "
+                             f"WORLD_SIZE={self.gpu_world_size}")
+        self.cfg["multi_gpu"] = {"global_rank": self.gpu_global_rank, "local_rank": self.gpu_local_rank,
+                                 "world_size": self.gpu_world_size}
+        if not torch.distributed.is_initialized():
+            torch.distributed.init_process_group(backend="gloo", rank=self.gpu_global_rank,
+                                                 world_size=self.gpu_world_size)
 
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
         """rsl-rl's loop; zero iterations is a no-op (it would otherwise save a spurious checkpoint).

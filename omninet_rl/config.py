@@ -78,7 +78,10 @@ class AlgorithmCfg:
     normalize_advantage_per_mini_batch: bool = False
     """False: normalise advantages over the whole rollout (authors)."""
     use_mixed_precision: bool = False
-    """bf16 autocast for the update's forward pass (rsl-rl 5.5.1); ~2x faster on this CPU (AMX)."""
+    """bf16 autocast for the update's forward pass (rsl-rl 5.5.1); ~2x faster on a CPU with AMX."""
+    fused_optimizer: bool = True
+    """Adam's fused kernel (``torch.optim.Adam(fused=True)``): the same update rule in one pass over the parameters
+    instead of a loop of small ops (docs/benchmarks.md: about 4x faster optimizer steps on the CPU)."""
 
 
 @dataclass

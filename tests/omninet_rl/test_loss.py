@@ -109,3 +109,19 @@ def test_beta_weights_the_two_losses_exactly(rollout, one_thread):
     assert out[1.0][0] == pytest.approx(float(out[1.0][1]["estimator"]), rel=1e-6)
     assert float(out[1.0][1]["estimator"]) > 0 and abs(policy - float(out[1.0][1]["estimator"])) > 1e-3
     assert out[0.5][0] == pytest.approx(0.5 * out[0.0][0] + 0.5 * out[1.0][0], rel=1e-5)
+
+
+def test_fused_optimizer_learns_the_same_update(one_thread):
+    """Adam's fused kernel is a speed-up only: one update from the same rollout lands on the same weights."""
+    weights = []
+    for fused in (False, True):
+        cfg = small_cfg(num_envs=8, fused_optimizer=fused)
+        runner = make_runner(cfg, seed=4)
+        assert isinstance(runner.alg.optimizer, torch.optim.Adam)
+        assert runner.alg.optimizer.defaults.get("fused") is (True if fused else None)
+        torch.manual_seed(5)
+        fill_rollout(runner)
+        runner.alg.update()
+        weights.append({k: v.clone() for k, v in runner.alg.actor.state_dict().items()})
+    for k in weights[0]:
+        torch.testing.assert_close(weights[1][k], weights[0][k], rtol=1e-4, atol=1e-6)

@@ -56,9 +56,11 @@ def test_torchrun_rank_gets_its_gpu_and_seed(train):
     assert train.resolve_distributed("cuda:0", 1, environ=env).device == "cuda:2"  # rsl-rl demands cuda:LOCAL_RANK
 
 
-def test_torchrun_rejects_cpu_and_bad_ranks(train):
-    with pytest.raises(SystemExit, match="needs --device cuda"):
-        train.resolve_distributed("cpu", 1, environ={"WORLD_SIZE": "2", "RANK": "0", "LOCAL_RANK": "0"})
+def test_torchrun_on_cpu_keeps_cpu_and_rejects_bad_devices_and_ranks(train):
+    d = train.resolve_distributed("cpu", 1, environ={"WORLD_SIZE": "2", "RANK": "1", "LOCAL_RANK": "1"})
+    assert (d.device, d.seed, d.rank, d.world_size) == ("cpu", 2, 1, 2)
+    with pytest.raises(SystemExit, match="needs --device cuda or cpu"):
+        train.resolve_distributed("mps", 1, environ={"WORLD_SIZE": "2", "RANK": "0", "LOCAL_RANK": "0"})
     with pytest.raises(SystemExit, match="bad torchrun ranks"):
         train.resolve_distributed("cuda", 1, environ={"WORLD_SIZE": "2", "RANK": "3", "LOCAL_RANK": "0"})
 
