@@ -6,9 +6,9 @@
 * :class:`EstimatorPPO` — PPO whose per-mini-batch loss is β·L_reg + (1−β)·L_policy (eq. 4); logs
   ``Loss/estimator``, ``Loss/estimator_com``, ``Loss/estimator_feet``, ``Loss/estimator_vel``.
 * :class:`OmniNetRunner` — ``OnPolicyRunner`` with atomic checkpoints carrying metadata (robot, task, obs
-  variant, obs layout, deployment info), checked on load, and an ONNX/TorchScript/JSON export on every save.
+  variant, obs layout, motor model, deployment info), checked on load, and an ONNX/TorchScript/JSON export on every save.
 
-Design and its proof against 5.5.1: ``docs/learner.md`` and ``shared/reference/rsl_rl_notes.md`` §3.
+Design and its checks against rsl-rl-lib 5.5.1: ``docs/learner.md`` and ``docs/sources.md``.
 """
 
 from __future__ import annotations
