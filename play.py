@@ -50,7 +50,7 @@ class Segment:
 STAND = 0.32
 YAW_270_RATE = round(np.deg2rad(270.0) / 0.8, 2)
 """Yaw rate [rad/s] that turns 270 deg over ~0.8 s of take-off and flight (far outside the trained +-0.8 rad/s:
-the authors never trained yaw commands, omni_jump_facts §3.1, so this is always extrapolation)."""
+the authors never trained yaw commands, docs/sources.md §S3, so this is always extrapolation)."""
 
 SCRIPTS: dict[str, tuple[Segment, ...]] = {
     "demo": (
@@ -77,7 +77,7 @@ SCRIPTS: dict[str, tuple[Segment, ...]] = {
         Segment("stand", 1.0),
     ),
 }
-"""Built-in ``--script`` sequences (the issue's stand, forward, side and 270 deg yaw jumps; Fig. 8's walk-jump)."""
+"""Built-in ``--script`` sequences (stand, forward, side and 270 deg yaw jumps; Fig. 8's walk-jump)."""
 
 
 def load_script(spec: str) -> tuple[Segment, ...]:

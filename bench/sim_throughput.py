@@ -37,9 +37,10 @@ def _sync(device: torch.device) -> None:
 
 
 def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, warmup: int, seed: int, cone: str,
-        backend: str = "cpu", device: str = "cpu") -> dict:
+        backend: str = "cpu", device: str = "cpu", motor: str = "dcmotor") -> dict:
     cfg = make_cfg(task, robot)
     cfg.sim.cone = cone
+    cfg.motor = motor
     env = make_env(task, robot, num_envs=num_envs, seed=seed, cfg=cfg, backend=backend, device=device)
     dev = env.device
     gen = torch.Generator(device=dev).manual_seed(seed)
@@ -82,6 +83,7 @@ def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, war
         "task": task,
         "robot": robot,
         "cone": c.sim.cone,
+        "motor": c.motor,
         "backend": c.backend,
         "device": str(dev),
         "decimation": c.sim.decimation,
@@ -114,14 +116,22 @@ def main() -> None:
     p.add_argument("--cone", default="pyramidal", choices=["pyramidal", "elliptic"], help="friction cone")
     p.add_argument("--backend", default="cpu", choices=["cpu", "warp"], help="simulation backend")
     p.add_argument("--device", default="cpu", help="torch device of the env: cpu | cuda | cuda:<i>")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--motor", nargs="+", default=["dcmotor"], choices=["dcmotor", "ideal"],
+                   help="motor model(s), measured one after the other in the same run")
+    p.add_argument("--json", action="store_true", help="print one JSON object per motor model")
     a = p.parse_args()
-    r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed, a.cone, a.backend, a.device)
-    if a.json:
-        print(json.dumps(r))
-        return
+    for motor in a.motor:
+        r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed, a.cone, a.backend, a.device,
+                motor)
+        if a.json:
+            print(json.dumps(r))
+        else:
+            report(r)
+
+
+def report(r: dict) -> None:
     print(
-        f"N={r['num_envs']} {r['task']}/{r['robot']} cone={r['cone']} threads={r['threads']} "
+        f"N={r['num_envs']} {r['task']}/{r['robot']} motor={r['motor']} cone={r['cone']} threads={r['threads']} "
         f"backend={r['backend']} device={r['device']}\n"
         f"  full env.step : {r['full_env_steps_per_s']:9.0f} env-steps/s  ({r['full_ms_per_step']:.1f} ms/step, "
         f"cpu {r['full_cpu_ms_per_step']:.1f} ms)\n"

@@ -105,7 +105,7 @@ def rollout(runner: Any, device: str) -> dict[str, float]:
     return {"simulation_s": t_sim, "inference_s": t_inf}
 
 
-def bench_one(args: argparse.Namespace, precision: str) -> dict[str, Any]:
+def bench_one(args: argparse.Namespace, precision: str, fused: bool = True) -> dict[str, Any]:
     from omninet_rl.adapter import OmniNetRunner
 
     cfg = make_train_cfg("paper", num_envs=args.num_envs, device=args.device, task=args.task, robot=args.robot)
@@ -113,6 +113,7 @@ def bench_one(args: argparse.Namespace, precision: str) -> dict[str, Any]:
     cfg.algorithm.use_mixed_precision = precision == "bf16"
     cfg.algorithm.num_learning_epochs = args.epochs
     cfg.algorithm.num_mini_batches = args.mini_batches
+    cfg.algorithm.fused_optimizer = fused
     torch.manual_seed(0)
     env = make_env(args.env, cfg)
     with contextlib.redirect_stdout(io.StringIO()):
@@ -132,6 +133,7 @@ def bench_one(args: argparse.Namespace, precision: str) -> dict[str, Any]:
     keep = slice(args.warmup, None)
     res: dict[str, Any] = {
         "precision": precision,
+        "fused_optimizer": fused,
         "epochs": args.epochs,
         "mini_batches": args.mini_batches,
         "update_s": updates[keep],
@@ -174,13 +176,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                    help="synthetic: learner only; real: MuJoCo env too (simulation/inference/update split)")
     p.add_argument("--task", default="jump")
     p.add_argument("--robot", default="go2")
+    p.add_argument("--optimizer", nargs="+", choices=("fused", "foreach"), default=["fused"],
+                   help="Adam kernel(s) to time: fused (the default since it is faster) and/or foreach (rsl-rl's)")
     p.add_argument("--json", default=None, metavar="PATH", help="write results as JSON ('-' = stdout)")
     args = p.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
 
     load_before = os.getloadavg()
-    results = [bench_one(args, prec) for prec in args.precision]
+    results = [bench_one(args, prec, opt == "fused") for prec in args.precision for opt in args.optimizer]
     out = {
         "what": f"EstimatorPPO.update() = {args.epochs} epochs x {args.mini_batches} mini-batches, paper networks",
         "num_envs": args.num_envs,
@@ -195,10 +199,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(f"{args.num_envs} envs x {args.steps} steps = {out['samples']} samples, {args.env} env, "
           f"{out['machine']['torch_threads']} torch threads, load {load_before[0]:.2f} -> {out['loadavg_after'][0]:.2f}")
     for r in results:
-        line = (f"  {r['precision']} {r['epochs']}x{r['mini_batches']}: update min {r['update_min_s']:.2f} s / median {r['update_median_s']:.2f} s, "
+        iteration = r["update_median_s"] + r["inference_median_s"] + r.get("simulation_median_s", 0.0)
+        line = (f"  {r['precision']} {'fused' if r['fused_optimizer'] else 'foreach'} Adam "
+                f"{r['epochs']}x{r['mini_batches']}: update min {r['update_min_s']:.2f} s / median {r['update_median_s']:.2f} s, "
                 f"inference {r['inference_median_s']:.2f} s")
         if "simulation_median_s" in r:
-            line += f", simulation {r['simulation_median_s']:.2f} s"
+            line += (f", simulation {r['simulation_median_s']:.2f} s; iteration {iteration:.2f} s = "
+                     f"{out['samples'] / iteration:.0f} env-steps/s")
         print(line)
     if args.json:
         text = json.dumps(out, indent=2)

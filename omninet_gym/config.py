@@ -21,7 +21,7 @@ class SimCfg:
     dt: float = 0.005
     """Physics timestep [s] (authors' sim dt)."""
     decimation: int = 4
-    """Physics substeps per policy step: 4 x 5 ms = 50 Hz policy (omni_jump_facts §1, §9 #14)."""
+    """Physics substeps per policy step: 4 x 5 ms = 50 Hz policy (docs/sources.md §S1, §S11 #14)."""
     cone: str = "pyramidal"
     """Friction cone: ``pyramidal`` is 2x faster than ``elliptic`` while hopping and as stable (docs/simulation.md)."""
     impratio: float = 100.0
@@ -54,7 +54,7 @@ class TerrainCfg:
 
 @dataclass
 class CommandsCfg:
-    """Command sampling: v_x, v_y, yaw rate and jump height (omni_jump_facts §3.1, §9 #7)."""
+    """Command sampling: v_x, v_y, yaw rate and jump height (docs/sources.md §S3, §S11 #7)."""
 
     resampling_time_s: float = 10.0
     """Commands are redrawn every this many seconds of an episode, and at every reset."""
@@ -114,7 +114,7 @@ class ActionsCfg:
 
 @dataclass
 class ObservationsCfg:
-    """Observation groups and their scales (omni_jump_facts §2.1)."""
+    """Observation groups and their scales (docs/sources.md §S2)."""
 
     ang_vel_scale: float = 0.25
     """Scale of the body angular velocity."""
@@ -130,7 +130,7 @@ class ObservationsCfg:
     """Frames H in the estimator's history (paper: 20 -> 920 inputs)."""
     estimator_xy: str = "spawn"
     """Frame of the estimator target's base (x, y): ``spawn`` = world displacement from the episode's spawn point
-    (omni_jump_facts §9 #9); ``window`` = displacement over the history window, in the current heading frame (what
+    (docs/sources.md §S11 #9); ``window`` = displacement over the history window, in the current heading frame (what
     a 20-frame history can actually reveal; spawn-relative x, y grow with every step walked)."""
     scan_size: tuple[int, int] = (17, 11)
     """Height-scan points along body x and y (187 points, paper: 1.6 m x 1.0 m)."""
@@ -160,7 +160,7 @@ class JumpCfg:
 
 @dataclass
 class TerminationsCfg:
-    """When an episode ends early (paper III-A; omni_jump_facts §5.1, §9 #18)."""
+    """When an episode ends early (paper III-A; docs/sources.md §S6, §S11 #18)."""
 
     contact_bodies: tuple[str, ...] = ("trunk", "hip", "thigh", "calf")
     """Body groups whose ground contact terminates (paper: trunk, thigh, calf, hip)."""
@@ -174,7 +174,7 @@ class TerminationsCfg:
 
 @dataclass
 class DomainRandCfg:
-    """Domain randomisation (paper Table II, plus the authors' extras from omni_jump_facts §5.4)."""
+    """Domain randomisation (paper Table II, plus the authors' extras of docs/sources.md §S6)."""
 
     payload: bool = True
     """Add a payload to the base mass at start-up."""

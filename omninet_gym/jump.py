@@ -1,6 +1,6 @@
 """Jump bookkeeping: filtered foot contacts, phases, apex, aerial time and the success rule (paper eq. 5).
 
-One ``JumpTracker.update`` per policy step, after physics, in this order (omni_jump_facts §3.3):
+One ``JumpTracker.update`` per policy step, after physics, in this order (docs/sources.md §S12):
 
 1. raw contact: the vertical contact force on a foot exceeds ``contact_force``; filtered contact is the OR
    of this step and the previous one (a foot must be free for two steps to count as airborne);

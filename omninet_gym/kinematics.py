@@ -320,17 +320,17 @@ class IKTargetsCfg:
     """Body-frame foot positions whose IK gives the paper's aerial / pre-landing / landing joint targets.
 
     Each is (left-front, left-rear) foot (x, y, z) [m]; right legs mirror y. Defaults are Go2's
-    (``omni_jump_facts`` §4.3, §9 #4); :meth:`for_robot` gives Aliengo's.
+    (``docs/sources.md`` §S5, §S11 #4); :meth:`for_robot` gives Aliengo's.
     """
 
     aerial: FeetXYZ = ((0.201, 0.144, -0.146), (-0.279, 0.144, -0.146))
-    """Tucked feet in flight: facts §4.3 row A (authors' ``_reward_tracking_air_angle``)."""
+    """Tucked feet in flight: docs/sources.md §S5 row A (authors' ``_reward_tracking_air_angle``)."""
     pre_landing: FeetXYZ = ((0.194, 0.156, -0.316), (-0.193, 0.156, -0.316))
-    """Extended stance feet before touch-down: facts §4.3 row D (authors' ``rel_foot_pos``)."""
+    """Extended stance feet before touch-down: docs/sources.md §S5 row D (authors' ``rel_foot_pos``)."""
     landing: FeetXYZ | None = None
-    """None: use the default pose q^ (facts §9 #4), which is what the authors' stance terms pull to."""
+    """None: use the default pose q^ (docs/sources.md §S11 #4), which is what the authors' stance terms pull to."""
     hip_override: float | None = 0.04
-    """Constant hip angle (left +, right -) replacing the IK hip, as the authors did (facts §4.4 step 5)."""
+    """Constant hip angle (left +, right -) replacing the IK hip, as the authors did (docs/sources.md §S5)."""
 
     @classmethod
     def for_robot(cls, name: str) -> IKTargetsCfg:
@@ -343,9 +343,9 @@ class IKTargetsCfg:
                 # Go2 row A relative to the thigh joint, scaled by the leg length ratio 0.25/0.213, put back on
                 # Aliengo's thigh joints (the authors give no Aliengo flight target)
                 aerial=((0.249, 0.136, -0.171), (-0.340, 0.136, -0.171)),
-                # Aliengo stance rel_foot_pos (facts §4.3; = FK of the Aliengo default pose)
+                # Aliengo stance rel_foot_pos (docs/sources.md §S5; = FK of the Aliengo default pose)
                 pre_landing=((0.239, 0.154, -0.305), (-0.301, 0.154, -0.299)),
-                hip_override=0.06,  # authors' IK comment "go2: 4, aliengo: 6" (facts §4.4 step 5)
+                hip_override=0.06,  # authors' IK comment "go2: 4, aliengo: 6" (docs/sources.md §S5)
             )
         raise ValueError(f"no IK target defaults for robot {name!r}; valid: 'go2', 'aliengo'")
 

@@ -133,7 +133,7 @@ class HeightScan:
         return self.points_b.shape[0]
 
     def __call__(self, s: RobotState, terrain: TerrainHeights) -> torch.Tensor:
-        """(N, 187): clip(z_base - offset - h(p), -clip, clip) * scale, the authors' encoding (facts §5.3)."""
+        """(N, 187): clip(z_base - offset - h(p), -clip, clip) * scale, the authors' encoding (docs/sources.md §S2)."""
         n = s.base_pos.shape[0]
         if terrain.flat:
             h = torch.zeros(n, self.num_points, device=s.base_pos.device)

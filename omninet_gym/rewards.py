@@ -2,7 +2,7 @@
 
 Each term returns an unweighted (num_envs,) tensor; weights live in the task's rewards config
 (``omninet_gym.tasks``), so Table I reads 1:1 off ``JumpRewardsCfg``. The manager multiplies each weighted
-term by the policy dt (legged_gym convention, omni_jump_facts §1 notes) and keeps per-episode sums.
+term by the policy dt (legged_gym convention, docs/sources.md §S1) and keeps per-episode sums.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ class JumpRewardsCfg:
     """Paper Table I, term for term (weights before the dt = 0.02 scaling)."""
 
     height_tracking: RewardTerm = term(R.height_tracking, 1.0)
-    """Task: e^{-20(z*-z)^2} (z = flight apex, omni_jump_facts §9 #2)."""
+    """Task: e^{-20(z*-z)^2} (z = flight apex, docs/sources.md §S11 #2)."""
     successful_jump: RewardTerm = term(R.successful_jump, 20.0)
     """Task: n_jump, the +-0.04 m success rule (eq. 5)."""
     lin_vel_tracking: RewardTerm = term(R.lin_vel_tracking, 1.5)
@@ -49,7 +49,7 @@ class JumpRewardsCfg:
 
 @dataclass
 class AuthorsJumpRewardsCfg(JumpRewardsCfg):
-    """The weights of the authors' released Go2 config (omni_jump_facts §4.1), for comparison runs."""
+    """The weights of the authors' released Go2 config (docs/sources.md §S4), for comparison runs."""
 
     height_tracking: RewardTerm = term(R.height_tracking, 2.0)
     successful_jump: RewardTerm = term(R.successful_jump, 40.0)
@@ -83,8 +83,9 @@ class FlightLowPoseJumpRewardsCfg(FlightJumpRewardsCfg):
     """``paper_flight`` with the ground pose term at the authors' effective per-joint weight (option)."""
 
     joint_angle_landing: RewardTerm = term(R.joint_angle_landing, -0.02)
-    """Pose: sum |q - q^ground| at -0.02, the authors' six *_motion terms (facts §4.1: 6 x 0.02 = Table I's 0.12);
-    at -0.12 on the 12-joint sum a 0.5 rad crouch of thighs and calves costs as much as the whole height reward."""
+    """Pose: sum |q - q^ground| at -0.02, the authors' six *_motion terms (docs/sources.md §S4: 6 x 0.02 = Table I's
+    0.12); at -0.12 on the 12-joint sum a 0.5 rad crouch of thighs and calves costs as much as the whole height
+    reward."""
 
 
 @dataclass
@@ -164,7 +165,7 @@ TERMINATION_SETS: dict[str, tuple[str, ...]] = {
     "authors": ("trunk", "hip", "thigh"),
 }
 """Body groups whose ground contact ends an episode: the paper's list, or the authors' release (calf contacts
-only penalised by the collision term; omni_jump_facts §5.1)."""
+only penalised by the collision term; docs/sources.md §S6)."""
 
 
 def with_terminations(cfg: EnvCfg, name: str) -> EnvCfg:
@@ -177,8 +178,8 @@ def with_terminations(cfg: EnvCfg, name: str) -> EnvCfg:
 
 COMMAND_STAGES: tuple[str, ...] = ("full", "in_place", "omni")
 """Command stages: ``full`` (the default ranges), ``in_place`` (heights only: v = 0, yaw rate = 0; the first stage
-of the authors' fallback curriculum, docs/sources.md) or ``omni`` (``OMNI_COMMANDS``: ranges wide enough for the
-paper's long, side and turning jumps, widened by a curriculum from what an in-place jumper absorbs, with a
+of the authors' fallback curriculum, docs/sources.md §S11 #21) or ``omni`` (``OMNI_COMMANDS``: ranges wide enough
+for the paper's long, side and turning jumps, widened by a curriculum from what an in-place jumper absorbs, with a
 take-off assist annealed to zero; docs/training.md)."""
 
 OMNI_COMMANDS = CommandsCfg(

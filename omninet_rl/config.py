@@ -36,9 +36,9 @@ class NetworkCfg:
     estimator_hidden_dims: list[int] = field(default_factory=lambda: [258, 128])
     """Estimator hidden layers; paper [258, 128, 10]."""
     estimator_activation: str = "relu"
-    """Estimator hidden activation (paper: ReLU); the 10-output head is linear (facts §9 #9)."""
+    """Estimator hidden activation (paper: ReLU); the 10-output head is linear (docs/sources.md §S11 #9)."""
     init_std: float = 1.0
-    """Initial std of the Gaussian policy (authors' init_noise_std, facts §6.2)."""
+    """Initial std of the Gaussian policy (authors' init_noise_std, docs/sources.md §S7)."""
     obs_normalization: bool = True
     """Running mean/std normalisation of the actor's o_t and of the critic input (rsl-rl EmpiricalNormalization)."""
     history_normalization: bool = True
@@ -47,7 +47,7 @@ class NetworkCfg:
 
 @dataclass
 class AlgorithmCfg:
-    """PPO hyper-parameters (facts §6.3, the authors' legged_gym values) plus the estimator weight β."""
+    """PPO hyper-parameters (docs/sources.md §S7, the authors' legged_gym values) plus the estimator weight β."""
 
     estimator_beta: float = 0.5
     """β of eq. 4: Loss = β·L_reg + (1−β)·L_policy (paper: 0.5)."""
@@ -101,7 +101,7 @@ class TrainCfg:
     max_iterations: int = 5000
     """PPO iterations to run in this invocation (paper: 5000 "episodes")."""
     num_steps_per_env: int = 24
-    """Rollout length per iteration (facts §6.3)."""
+    """Rollout length per iteration (docs/sources.md §S7)."""
     save_interval: int = 50
     """Checkpoint (and export) every this many iterations, and once at the end (authors: 50)."""
     seed: int = 1
@@ -214,12 +214,12 @@ class TrainCfg:
 
 
 def _paper() -> TrainCfg:
-    # paper III-A: 4096 envs, 5000 iterations; PPO values of facts §6.3; fp32 as the authors trained
+    # paper III-A: 4096 envs, 5000 iterations; PPO values of docs/sources.md §S7; fp32 as the authors trained
     return TrainCfg(preset="paper", num_envs=4096, max_iterations=5000)
 
 
 def _cpu() -> TrainCfg:
-    # Sized for the 2-core development machine; numbers and reasoning in docs/learner.md ("presets").
+    # Sized for a 2-core CPU; numbers and reasoning in docs/learner.md ("presets").
     # 1024 envs x 24 steps = 24 576 samples/iteration, mini-batches of 6 144, bf16 autocast for the update.
     cfg = TrainCfg(preset="cpu", num_envs=1024, max_iterations=1500, device="cpu")
     cfg.algorithm.use_mixed_precision = True

@@ -13,7 +13,7 @@ The paper gives only these numbers (0.2 s zone, 0.4 m threshold); how a jump sta
 the user's jump request (a height command >= ``jump_min_height``, the env's jump/stand split) starts it, as Sec.
 II-C says ("according to the user input"); while jumping the jump policy runs whatever h_est reads. Landing is
 detected from h_est alone (it crosses ``landing_height`` downwards after having reached ``airborne_height``), so
-the same loop runs on hardware without contact sensors. Defaults follow omni_jump_facts §9 #26.
+the same loop runs on hardware without contact sensors. Defaults follow docs/sources.md §S11 #26.
 
 :class:`SwitchStateMachine` is pure numpy over N robots and knows nothing about policies or the simulator (the tests
 drive it with scripted h_est traces). :class:`ControlLoop` holds the policies and runs it against an ``OmniJumpEnv``;
@@ -55,7 +55,7 @@ NET_NAMES = {Net.JUMP: "jump", Net.TROT: "trot"}
 
 @dataclass
 class SwitchCfg:
-    """Thresholds of the switching state machine (paper Sec. II-C and III-D; facts §9 #26)."""
+    """Thresholds of the switching state machine (paper Sec. II-C and III-D; docs/sources.md §S11 #26)."""
 
     gait_switch_height: float = 0.4
     """On the ground the trot policy runs while h_est is below this, the jump policy at or above (III-D)."""

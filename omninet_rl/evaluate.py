@@ -10,7 +10,7 @@ for ``duration_s``; every jump (flight) it completes in that time is measured. T
 parameters), far from the training seeds (train.py uses seed 1 + rank). Per trial, each metric is the mean over its
 jumps; the summary is the mean and sample std over trials (the paper's "mean (std)" of 5 experiments).
 
-Metric definitions follow omni_jump_facts §8 (simulation, per jump):
+Metric definitions follow docs/sources.md §S8 (simulation, per jump):
 
 * take-off = last step with any foot in raw contact (vertical force > 1 N) before the flight, touch-down = the
   first contact step after it (the env's ``JumpTracker``); the jump window runs from the start of the take-off
@@ -573,7 +573,7 @@ def evaluate(agent: Agent, task: str = "jump", robot: str = "go2", commands: Seq
             "training_seeds_note": TRAINING_SEEDS_HINT,
             "created": datetime.datetime.now().isoformat(timespec="seconds"),
             "metrics": {k: METRIC_LABELS[k] for k in ALL_METRICS},
-            "definitions": "omninet_rl/evaluate.py module docstring (omni_jump_facts §8)",
+            "definitions": "omninet_rl/evaluate.py module docstring (docs/sources.md §S8)",
         },
         "commands": [],
     }
@@ -650,7 +650,7 @@ def markdown_report(report: dict[str, Any]) -> str:
         f"of standing; env seeds {m['env_seeds']} (training seed: {m['training_seed']}; {m['training_seeds_note']}); "
         f"randomisation {'on' if m['eval']['randomize'] else 'off'}, terrain {m['eval']['terrain']}, "
         f"controller {'on' if m['eval']['controller'] else 'off'}. Values are mean (sample std) over trials; "
-        "a trial's value is the mean over its jumps. Definitions: omninet_rl/evaluate.py (omni_jump_facts §8).",
+        "a trial's value is the mean over its jumps. Definitions: omninet_rl/evaluate.py (docs/sources.md §S8).",
         "",
         "## Jumping performance (paper Table IV layout)",
         "",

@@ -5,7 +5,7 @@ from ..spec import RobotSpec, leg_pose
 GO2 = RobotSpec(
     name="go2",
     # authors' Go2 default pose: hips -0.05 left / +0.05 right (feet slightly inward), thighs 0.8 front /
-    # 1.0 rear, calves -1.5 (omni_jump_facts §1, §9 #24)
+    # 1.0 rear, calves -1.5 (docs/sources.md §S1, §S11 #24)
     default_joint_pos=leg_pose((-0.05, 0.8, -1.5), (-0.05, 1.0, -1.5)),
     kp=40.0,  # paper III-A-2
     kd=1.2,  # paper III-A-2

@@ -69,7 +69,7 @@ def test_find_jumps_metric_definitions():
     assert j.success and j.apex_height == pytest.approx(tr["base_height"].max())
     assert j.aerial_time == pytest.approx(20 * DT)
     assert j.max_base_speed == pytest.approx(3.0)
-    assert j.min_feet_height_body == pytest.approx(-0.05)  # max tuck, facts §8
+    assert j.min_feet_height_body == pytest.approx(-0.05)  # max tuck, docs/sources.md §S8
     assert j.forward_distance == pytest.approx(0.8) and j.lateral_distance == pytest.approx(-0.1)
     assert j.jump_length == pytest.approx(math.hypot(0.1, 0.8))
     assert j.jump_length_over_body == pytest.approx(j.jump_length / 0.7)

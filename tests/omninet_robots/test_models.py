@@ -1,4 +1,4 @@
-"""The MJCF models against the published parameter tables (robot_parameters.md, omni_jump_facts §10)."""
+"""The MJCF models against the published parameter tables (docs/sources.md §S9)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ TABLES = {
         "calf": (-2.7227, -0.83776),
         "effort": (23.7, 23.7, 45.43),
         "velocity": (30.1, 30.1, 15.70),
-        # base height at the default pose with a level base, lowest feet touching (robot_parameters §1.5)
+        # base height at the default pose with a level base, lowest feet touching (docs/sources.md §S9)
         "standing_height": 0.33898,
     },
     "aliengo": {
@@ -113,7 +113,7 @@ def test_sites_and_rough_scene(name):
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))
 def test_holds_default_pose_standing(name):
-    """With zero action the kp-40 PD holds the robot up (sag only; robot_parameters §3 validation)."""
+    """With zero action the kp-40 PD holds the robot up (sag only; docs/sources.md §S9)."""
     m, spec = _model(name), get_robot(name)
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
