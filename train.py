@@ -33,7 +33,7 @@ import torch
 import yaml
 from omninet_robots import MOTORS
 
-from omninet_rl.checkpoints import CheckpointError, atomic_write, resolve_checkpoint, to_plain
+from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint, to_plain
 from omninet_rl.config import LOGGERS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.estimator import OBS_VARIANTS
 
@@ -81,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="continue from a checkpoint file, a run folder (its last checkpoint) or 'latest' (the newest "
                    "checkpoint of this task-robot); restores weights, optimizer, normalisers, learning rate and "
                    "continues at the next iteration, in a new run folder")
+    p.add_argument("--save-interval", type=int, default=None, metavar="K",
+                   help="checkpoint (and export) every K iterations (default: from the preset, 50; omni 25)")
     p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME>")
     p.add_argument("--logger", choices=LOGGERS, default="tensorboard",
                    help="tensorboard (default) or wandb (needs `pip install wandb`; project from WANDB_PROJECT, "
@@ -211,6 +213,7 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
         logger=args.logger,
         obs_variant=args.obs_variant,
         init_policy=args.init_policy,
+        save_interval=args.save_interval,
         wandb_project=os.environ.get("WANDB_PROJECT"),
     )
     return cfg
@@ -252,7 +255,7 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
             resume = resolve_checkpoint(args.resume, experiment_dir(log_root, cfg.task, cfg.robot))
         except CheckpointError as e:
             raise SystemExit(f"error: --resume {args.resume}: {e}") from None
-
+        remove_stale_temp_files(resume.parent)  # what a killed save left behind
     from omninet_rl.adapter import OmniNetRunner  # imports rsl_rl; after argument errors are reported
 
     seed_everything(cfg.seed)

@@ -509,6 +509,10 @@ class OmniNetRunner(OnPolicyRunner):
         another motor model is refused unless ``allow_motor_change`` (fine-tuning onto this motor model)."""
         loaded = read_checkpoint(path, map_location=map_location or self.device)
         check_metadata(loaded[CHECKPOINT_KEY], self.metadata, path, allow_motor_change=allow_motor_change)
+        if "optimizer_state_dict" not in loaded:  # a weights-only checkpoint: fresh Adam at the saved rate
+            load_cfg = {**(load_cfg or {"actor": True, "critic": True, "iteration": True}), "optimizer": False}
+            if loaded.get("learning_rate"):
+                self.alg.set_learning_rate(float(loaded["learning_rate"]))
         try:
             load_iteration = self.alg.load(loaded, load_cfg, strict)
         except (RuntimeError, ValueError, KeyError) as e:

@@ -89,9 +89,13 @@ def read_checkpoint(path: str | os.PathLike, map_location: str | torch.device | 
         # weights_only: omninet checkpoints hold only tensors and plain data, so no pickled code is ever run
         loaded = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as e:  # truncated zip, garbage, pickle errors, foreign objects
+        # the first line only: torch's own hint ("weights_only=False will likely succeed") is wrong advice here
+        reason = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        if "weights_only" in reason or "Weights only" in reason:
+            reason = "its contents are not plain tensors and data"
         raise CheckpointError(
-            f"checkpoint {path} is corrupt or not a plain torch checkpoint: {type(e).__name__}: {e}"
-        ) from e
+            f"checkpoint {path} is corrupt or not a plain torch checkpoint ({type(e).__name__}: {reason})"
+        ) from None
     if not isinstance(loaded, dict) or "actor_state_dict" not in loaded:
         raise CheckpointError(f"checkpoint {path} is not an rsl-rl checkpoint (no actor_state_dict)")
     if CHECKPOINT_KEY not in loaded:
@@ -144,14 +148,41 @@ def list_checkpoints(run_dir: str | os.PathLike) -> list[Path]:
 
 
 def find_latest_checkpoint(experiment_dir: str | os.PathLike) -> Path:
-    """Newest checkpoint under ``logs/<task>-<robot>``: last run folder (by its timestamp name) that has one."""
+    """Newest checkpoint under ``logs/<task>-<robot>``: the last checkpoint of the run folder whose last checkpoint
+    was written most recently (folder names do not matter: a copied ``backup/`` never wins by its name)."""
     experiment_dir = Path(experiment_dir)
-    runs = sorted(p for p in experiment_dir.iterdir() if p.is_dir()) if experiment_dir.is_dir() else []
-    for run in reversed(runs):
-        ckpts = list_checkpoints(run)
-        if ckpts:
-            return ckpts[-1]
-    raise CheckpointError(f"no checkpoint (model_<it>.pt) in any run folder under {experiment_dir}")
+    runs = [p for p in experiment_dir.iterdir() if p.is_dir()] if experiment_dir.is_dir() else []
+    last = [(ckpts[-1].stat().st_mtime, ckpts[-1]) for run in runs if (ckpts := list_checkpoints(run))]
+    if not last:
+        raise CheckpointError(f"no checkpoint (model_<it>.pt) in any run folder under {experiment_dir}")
+    return max(last, key=lambda t: t[0])[1]
+
+
+WEIGHTS_ONLY_KEYS = ("actor_state_dict", "critic_state_dict", "iter", "infos", CHECKPOINT_KEY)
+"""What a weights-only checkpoint keeps: no optimizer state (about a third of the size)."""
+
+
+def slim_checkpoint(src: str | os.PathLike, dst: str | os.PathLike) -> Path:
+    """Write a weights-only copy of a checkpoint (for git: a training chain to resume on another machine, or a
+    shipped policy to fine-tune). Resuming it starts a fresh Adam at the saved learning rate."""
+    loaded = read_checkpoint(src)
+    out = {k: loaded[k] for k in WEIGHTS_ONLY_KEYS if k in loaded}
+    groups = (loaded.get("optimizer_state_dict") or {}).get("param_groups") or [{}]
+    out["learning_rate"] = groups[0].get("lr", loaded.get("learning_rate"))
+    atomic_torch_save(out, dst)
+    return Path(dst)
+
+
+def remove_stale_temp_files(folder: str | os.PathLike) -> int:
+    """Delete ``.<name>.*.tmp`` files that a killed writer left in ``folder``; returns how many."""
+    n = 0
+    for p in Path(folder).glob(".*.tmp"):
+        try:
+            p.unlink()
+            n += 1
+        except OSError:
+            pass
+    return n
 
 
 def resolve_checkpoint(resume: str, experiment_dir: str | os.PathLike) -> Path:
@@ -189,3 +220,25 @@ def to_plain(x: Any) -> Any:
     return str(x)
 
 
+
+
+def main(argv: list[str] | None = None) -> int:
+    """CLI: ``python -m omninet_rl.checkpoints slim SRC DST`` writes a weights-only copy of a checkpoint."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="python -m omninet_rl.checkpoints", description=main.__doc__)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("slim", help="weights-only copy (no optimizer state), resumable with train.py --resume")
+    s.add_argument("src")
+    s.add_argument("dst")
+    a = p.parse_args(argv)
+    try:
+        out = slim_checkpoint(a.src, a.dst)
+    except CheckpointError as e:
+        p.exit(2, f"error: {e}\n")
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -19,7 +19,9 @@ from omninet_rl.checkpoints import (
     find_latest_checkpoint,
     list_checkpoints,
     read_checkpoint,
+    remove_stale_temp_files,
     resolve_checkpoint,
+    slim_checkpoint,
 )
 
 from .helpers import fill_rollout, make_runner, one_thread, small_cfg, state_tensors
@@ -214,3 +216,46 @@ def test_other_motor_model_is_refused_unless_allowed(trained, tmp_path, one_thre
         make_runner(small_cfg(num_envs=4)).load(str(other))
     with pytest.warns(UserWarning, match="trained with 'ideal' motors"):
         make_runner(small_cfg(num_envs=4)).load(str(other), allow_motor_change=True)
+
+
+def test_latest_is_the_most_recently_written_run_not_the_last_name(tmp_path):
+    """A copied ``backup/`` folder sorts after every timestamp by name; the newest checkpoint wins, by time."""
+    exp = tmp_path / "jump-go2"
+    backup, run = exp / "backup", exp / "2026-01-02_00-00-00_b"
+    for d in (backup, run):
+        d.mkdir(parents=True)
+    atomic_torch_save({"iter": 300}, backup / "model_300.pt")
+    os.utime(backup / "model_300.pt", (1_000_000, 1_000_000))
+    atomic_torch_save({"iter": 5}, run / "model_5.pt")
+    assert find_latest_checkpoint(exp) == run / "model_5.pt"
+
+
+def test_corrupt_checkpoint_error_gives_no_wrong_advice(tmp_path):
+    bad = tmp_path / "model_1.pt"
+    bad.write_bytes(os.urandom(4096))
+    with pytest.raises(CheckpointError) as e:
+        read_checkpoint(bad)
+    assert "weights_only" not in str(e.value) and "corrupt" in str(e.value)
+
+
+def test_weights_only_checkpoint_resumes_with_a_fresh_optimizer(trained, tmp_path, one_thread):
+    runner, path = trained
+    slim = slim_checkpoint(path, tmp_path / "slim.pt")
+    assert slim.stat().st_size < 0.5 * path.stat().st_size
+    assert "optimizer_state_dict" not in torch.load(slim, weights_only=True)
+    fresh = make_runner(small_cfg(num_envs=16), seed=42)
+    fresh.load(str(slim))
+    before, after = state_tensors(runner), state_tensors(fresh)
+    for k in before:
+        if k.startswith(("actor.", "critic.")):
+            assert torch.equal(before[k], after[k]), k
+    assert fresh.current_learning_iteration == 8 and fresh.alg.learning_rate == pytest.approx(3.3e-4)
+    fill_rollout(fresh)
+    fresh.alg.update()  # and it trains on
+
+
+def test_stale_temp_files_are_removed(tmp_path):
+    (tmp_path / ".model_50.pt.abc123.tmp").write_bytes(b"partial")
+    atomic_torch_save({"iter": 1}, tmp_path / "model_1.pt")
+    assert remove_stale_temp_files(tmp_path) == 1
+    assert [p.name for p in tmp_path.iterdir()] == ["model_1.pt"]
