@@ -1,6 +1,6 @@
 """Velocity tracking of a trot policy: mean achieved body velocity per command (after 1 s), and falls.
 
-    python bench/trot_tracking.py CHECKPOINT|POLICY.onnx [--num-envs 64] [--seconds 4] [--seed 123]
+    python bench/trot_tracking.py CHECKPOINT|POLICY.onnx [--num-envs 64] [--seconds 4] [--seed 123] [--motor ideal]
 
 Runs the training env (randomisation on) with the command held fixed; prints one line per command.
 """
@@ -23,12 +23,13 @@ def main() -> None:
     ap.add_argument("--num-envs", type=int, default=64)
     ap.add_argument("--seconds", type=float, default=4.0)
     ap.add_argument("--seed", type=int, default=123)
+    ap.add_argument("--motor", default="dcmotor", choices=("dcmotor", "ideal"), help="motor model of the env")
     a = ap.parse_args()
     from omninet_rl.policy import load_agent
 
     agent = load_agent("trained", robot="go2", task="trot", checkpoint=None if a.policy.endswith(".onnx") else a.policy,
                        policy=a.policy if a.policy.endswith(".onnx") else None)
-    env = make_env("trot", "go2", num_envs=a.num_envs, seed=a.seed, estimator_xy="window")
+    env = make_env("trot", "go2", num_envs=a.num_envs, seed=a.seed, estimator_xy="window", motor=a.motor)
     steps = round(a.seconds / env.step_dt)
 
     @single_threaded
