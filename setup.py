@@ -38,7 +38,7 @@ setup(
         "matplotlib>=3.8",  # evaluation plots
     ],
     extras_require={
-        "test": ["pytest>=8", "ruff>=0.6"],
+        "test": ["pytest>=8", "ruff>=0.6", "pyright[nodejs]==1.1.390"],
         "video": ["imageio>=2.31", "imageio-ffmpeg>=0.5"],
         # MuJoCo Warp backend (GPU; also runs on Warp's CPU device for tests); versions pinned together
         "warp": ["mujoco-warp==4.0.0", "warp-lang==1.19.0", "mujoco==4.0.0"],

@@ -59,6 +59,20 @@ class DistInfo:
     """Number of processes."""
 
 
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The CLI; every flag documented (``python train.py --help``)."""
     p = argparse.ArgumentParser(
@@ -68,9 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--task", choices=TASKS, default="jump", help="jump (paper) or trot (the gait-switch partner)")
     p.add_argument("--robot", choices=ROBOTS, default="go2", help="robot model")
-    p.add_argument("--num-envs", type=int, default=None, metavar="N",
+    p.add_argument("--num-envs", type=_positive_int, default=None, metavar="N",
                    help="parallel envs per process (default: from the preset, paper 4096, cpu 1024)")
-    p.add_argument("--max-iterations", type=int, default=None, metavar="K",
+    p.add_argument("--max-iterations", type=_non_negative_int, default=None, metavar="K",
                    help="PPO iterations to run in this invocation; with --resume, iterations added after the "
                    "checkpoint (default: from the preset, paper 5000, cpu 1500)")
     p.add_argument("--device", default=None,
@@ -81,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="continue from a checkpoint file, a run folder (its last checkpoint) or 'latest' (the newest "
                    "checkpoint of this task-robot); restores weights, optimizer, normalisers, learning rate and "
                    "continues at the next iteration, in a new run folder")
-    p.add_argument("--save-interval", type=int, default=None, metavar="K",
+    p.add_argument("--save-interval", type=_positive_int, default=None, metavar="K",
                    help="checkpoint (and export) every K iterations (default: from the preset, 50; omni 25)")
     p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME>")
     p.add_argument("--logger", choices=LOGGERS, default="tensorboard",
@@ -200,6 +214,9 @@ def new_run_dir(log_root: str | os.PathLike, task: str, robot: str, run_name: st
 def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
     """TrainCfg from the preset and the flags given."""
     device = args.device or ("cuda" if torch.cuda.is_available() else "cpu")
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise SystemExit(f"error: --device {device}: CUDA is not available here (torch {torch.__version__}); "
+                         "use --device cpu")
     preset = args.preset or ("cpu" if device == "cpu" else "paper")
     cfg = make_train_cfg(
         preset,

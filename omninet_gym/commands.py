@@ -82,11 +82,14 @@ class CommandManager:
         """Set commands (n, 4) or (4,) for ``env_ids`` (all if None); out-of-range values are clipped
         with one warning (or rejected with ``clip_out_of_range=False``)."""
         command = torch.as_tensor(command, dtype=torch.float32, device=self.device)
-        if command.shape[-1] != 4 or command.dim() > 2:
+        if command.dim() == 0 or command.shape[-1] != 4 or command.dim() > 2:
             raise ValueError(f"commands must have shape (n, 4) or (4,) as {COMMAND_NAMES}, got {tuple(command.shape)}")
         if not torch.isfinite(command).all():
             raise ValueError("commands must be finite")
         ids = torch.arange(self.num_envs, device=self.device) if env_ids is None else env_ids.to(self.device)
+        if command.dim() == 2 and command.shape[0] not in (1, int(ids.numel())):
+            raise ValueError(f"got {command.shape[0]} command rows for {int(ids.numel())} envs (give one row per env "
+                             "id, or one (4,) command for all)")
         command = command.expand(int(ids.numel()), 4)
         r = self.ranges()
         clipped = torch.maximum(torch.minimum(command, r[:, 1]), r[:, 0])

@@ -63,19 +63,35 @@ def single_threaded(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def normalize_device(device: str | torch.device) -> torch.device:
+    """One spelling per device: ``cpu:0`` -> ``cpu``, ``cuda`` -> ``cuda:<current>``; unavailable CUDA is refused."""
+    try:
+        d = torch.device(device)
+    except (RuntimeError, TypeError) as e:
+        raise ValueError(f"invalid device {device!r}: {e}") from None
+    if d.type == "cpu":
+        return torch.device("cpu")
+    if d.type == "cuda":
+        if not torch.cuda.is_available():
+            raise ValueError(f"device {device!r} asked for, but CUDA is not available (torch {torch.__version__})")
+        return torch.device("cuda", torch.cuda.current_device() if d.index is None else d.index)
+    return d
+
+
 class OmniJumpEnv(gym.Env):
     """N quadrupeds jumping (or trotting) to commands, stepped together."""
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
 
     @single_threaded
-    def __init__(self, cfg: EnvCfg, num_envs: int = 1, device: str | torch.device = "cpu", seed: int = 0):
-        if not isinstance(num_envs, int) or num_envs < 1:
+    def __init__(self, cfg: EnvCfg, num_envs: int = 1, device: str | torch.device = "cpu", seed: int | None = 0):
+        if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive int, got {num_envs!r}")
         self.cfg = cfg
         self.num_envs = num_envs
-        self.device = torch.device(device)
-        self.seed = int(seed)
+        self.device = normalize_device(device)
+        # gymnasium convention: no seed -> a random one, recorded so the run can be repeated
+        self.seed = int(np.random.SeedSequence().entropy % 2**31) if seed is None else int(seed)
         self.robot = get_robot(cfg.robot)
         self.gen = torch.Generator(device=self.device).manual_seed(self.seed)
         self.step_dt = cfg.sim.dt * cfg.sim.decimation
@@ -249,8 +265,8 @@ class OmniJumpEnv(gym.Env):
 
         Envs at the start of an episode (no step yet) get their whole history window refilled with the new frame,
         as a reset would have: otherwise the estimator's first 20 frames carry the command drawn at the reset."""
-        self.commands.set(command, env_ids)
-        ids = torch.arange(self.num_envs, device=self.device) if env_ids is None else env_ids.to(self.device)
+        ids = self.env_ids(env_ids)
+        self.commands.set(command, ids)
         fresh = ids[self.episode_length_buf[ids] == 0]
         if fresh.numel():
             self.history.fill(fresh, self._policy_frame()[fresh])
@@ -277,7 +293,7 @@ class OmniJumpEnv(gym.Env):
             raise ValueError(f"actions must have shape ({self.num_envs}, 12), got {tuple(action.shape)}")
         if not action.dtype.is_floating_point:
             raise ValueError(f"actions must be a floating-point tensor, got {action.dtype}")
-        if action.device != self.device:
+        if normalize_device(action.device) != self.device:
             raise ValueError(f"actions are on {action.device}, the env is on {self.device}")
         if not torch.isfinite(action).all():
             bad = (~torch.isfinite(action).all(dim=1)).nonzero().squeeze(-1)[:5].tolist()
@@ -362,15 +378,39 @@ class OmniJumpEnv(gym.Env):
         pj[env_ids] = self.state.joint_vel[env_ids]
         self.prev_joint_vel = pj
 
+    def env_ids(self, env_ids: Any = None) -> torch.Tensor:
+        """``env_ids`` as a long tensor on the env's device: None (all), an int, a sequence or tensor of ints in
+        [0, num_envs), or a bool mask of length num_envs. Negative, out-of-range or repeated ids are refused."""
+        n = self.num_envs
+        if env_ids is None:
+            return torch.arange(n, device=self.device)
+        if isinstance(env_ids, bool):
+            raise ValueError("env_ids must be ids or a bool mask, not a single bool")
+        ids = torch.as_tensor(env_ids, device=self.device)
+        if ids.dtype == torch.bool:
+            if ids.shape != (n,):
+                raise ValueError(f"a bool env_ids mask must have shape ({n},), got {tuple(ids.shape)}")
+            return ids.nonzero().squeeze(-1)
+        if ids.dtype.is_floating_point or ids.is_complex():
+            raise ValueError(f"env_ids must be integers, got {ids.dtype}")
+        ids = ids.long().reshape(-1)
+        if ids.numel() and (int(ids.min()) < 0 or int(ids.max()) >= n):
+            raise ValueError(f"env_ids must be in [0, {n}), got {ids.tolist()[:8]}")
+        if ids.unique().numel() != ids.numel():
+            raise ValueError(f"env_ids contain repeated ids: {ids.tolist()[:8]}")
+        return ids
+
     @single_threaded
-    def write_state(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> TensorDict:
+    def write_state(self, env_ids: Any, qpos: torch.Tensor, qvel: torch.Tensor) -> TensorDict:
         """Put ``env_ids`` into a given physics state (qpos (n, 19), qvel (n, 18)) without starting a new episode;
         returns the refreshed observations (scripted starts, tests, replays)."""
-        env_ids = torch.as_tensor(env_ids, device=self.device).long().reshape(-1)
+        env_ids = self.env_ids(env_ids)
         qpos = torch.as_tensor(qpos, dtype=torch.float32, device=self.device).reshape(-1, self.model.nq)
         qvel = torch.as_tensor(qvel, dtype=torch.float32, device=self.device).reshape(-1, self.model.nv)
         if qpos.shape[0] != env_ids.numel() or qvel.shape[0] != env_ids.numel():
             raise ValueError(f"need one qpos ({self.model.nq}) and qvel ({self.model.nv}) row per env id")
+        if not (torch.isfinite(qpos).all() and torch.isfinite(qvel).all()):
+            raise ValueError("qpos and qvel must be finite (MuJoCo would silently replace a bad state)")
         self.backend.reset(env_ids, qpos, qvel)
         self._refresh_state(env_ids)
         self._obs = self._compute_observations(push_history=False)

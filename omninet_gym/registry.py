@@ -46,7 +46,7 @@ def make_env(
     play: bool = False,
     num_envs: int = 1,
     device: str = "cpu",
-    seed: int = 0,
+    seed: int | None = 0,
     cfg: EnvCfg | None = None,
     backend: str | None = None,
     terrain: str | None = None,

@@ -252,7 +252,9 @@ class EstimatorPPO(PPO):
 
     def set_policy_std(self, std: float) -> None:
         """Set the Gaussian policy's std (every action dimension)."""
-        dist = self.actor.distribution
+        dist: Any = self.actor.distribution
+        if dist is None:
+            raise ValueError("the actor has no output distribution")
         with torch.no_grad():
             if hasattr(dist, "std_param"):
                 dist.std_param.fill_(std)

@@ -73,6 +73,14 @@ class OnnxAgent:
                 f"{self.path} has inputs {inputs} and outputs {outputs}; an omninet export has "
                 "inputs ['policy', 'history'] and outputs ['actions', 'estimates']"
             )
+        obs_dim = int(info.get("policy_obs_dim", 46))
+        expected = {"policy": obs_dim, "history": obs_dim * int(info.get("history_length", 20)), "actions": 12,
+                    "estimates": 10}
+        for v in [*self.session.get_inputs(), *self.session.get_outputs()]:
+            width = v.shape[-1] if v.shape else None
+            if len(v.shape) != 2 or width != expected[v.name]:
+                raise PolicyError(f"{self.path}: {v.name} has shape {v.shape}, an omninet export (and its JSON) has "
+                                  f"[batch, {expected[v.name]}]")
         self.info = info
         self.name = name or self.path.stem
 

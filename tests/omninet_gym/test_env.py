@@ -6,15 +6,14 @@ import gymnasium as gym
 import pytest
 import torch
 
-from omninet_gym import OBS_GROUPS, OmniJumpEnv, make_env, task_id
+from omninet_gym import OBS_GROUPS, TASK_IDS, OmniJumpEnv, make_env, task_id
 
 SIZES = {"policy": 46, "history": 920, "estimator_target": 10, "height_scan": 187}
 
 
-@pytest.mark.parametrize(
-    "env_id", ["OmniJump-Go2-v0", "OmniJump-Aliengo-v0", "OmniTrot-Go2-v0", "OmniJump-Go2-Play-v0"]
-)
+@pytest.mark.parametrize("env_id", sorted(TASK_IDS))
 def test_gym_make(env_id):
+    """Every registered id builds and steps (all 8: jump/trot x Go2/Aliengo x training/play)."""
     env = gym.make(env_id, num_envs=3, device="cpu", seed=1)
     assert isinstance(env, OmniJumpEnv)
     obs = env.get_observations()
@@ -183,3 +182,52 @@ def test_blow_up_resets_only_that_env(small_env):
     assert torch.isfinite(rew).all() and all(torch.isfinite(v).all() for v in obs.values())
     obs, *_ = env.step(torch.zeros(4, 12))
     assert all(torch.isfinite(v).all() for v in obs.values())
+
+
+def test_device_spellings_are_normalised():
+    env = make_env("jump", "go2", num_envs=2, device="cpu:0")
+    assert env.device == torch.device("cpu")
+    env.step(torch.zeros(2, 12, device="cpu:0"))  # was: "actions are on cpu, the env is on cpu:0"
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match="CUDA is not available"):
+            make_env("jump", "go2", num_envs=2, device="cuda")
+
+
+def test_seed_none_draws_and_records_a_seed():
+    env = gym.make("OmniJump-Go2-v0", num_envs=2, seed=None)
+    assert isinstance(env.seed, int) and 0 <= env.seed < 2**31
+
+
+@pytest.mark.parametrize(("command", "ids", "match"), [
+    (0.5, None, "shape"),
+    (torch.zeros(3, 4), None, "3 command rows for 4 envs"),
+    (torch.zeros(4), [-1], r"in \[0, 4\)"),
+    (torch.zeros(4), [4], r"in \[0, 4\)"),
+    (torch.zeros(4), [1, 1], "repeated"),
+    (torch.zeros(4), torch.tensor([True, False]), "mask must have shape"),
+    (torch.zeros(4), [0.5], "integers"),
+])
+def test_set_commands_refuses_bad_input_clearly(small_env, command, ids, match):
+    with pytest.raises(ValueError, match=match):
+        small_env.set_commands(command, ids)
+
+
+def test_set_commands_accepts_lists_ints_and_masks(small_env):
+    env = small_env
+    env.set_commands(torch.tensor([0.0, 0.0, 0.0, 0.5]), [1, 3])
+    assert env.commands.command[[1, 3], 3].tolist() == [0.5, 0.5]
+    env.set_commands(torch.tensor([0.0, 0.0, 0.0, 0.6]), 2)
+    assert float(env.commands.command[2, 3]) == pytest.approx(0.6)
+    env.set_commands(torch.tensor([0.0, 0.0, 0.0, 0.45]), torch.tensor([True, False, False, False]))
+    assert float(env.commands.command[0, 3]) == pytest.approx(0.45)
+
+
+def test_write_state_refuses_non_finite_states(small_env):
+    env = small_env
+    qpos, qvel = env.default_qpos[None].clone(), torch.zeros(1, env.model.nv)
+    qpos[0, 2] = float("nan")
+    with pytest.raises(ValueError, match="finite"):
+        env.write_state([0], qpos, qvel)
+    qpos[0, 2], qvel[0, 0] = 0.34, float("inf")
+    with pytest.raises(ValueError, match="finite"):
+        env.write_state([0], qpos, qvel)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 import omninet_rl.policy as policy_mod
 from omninet_gym import make_env
@@ -153,3 +154,25 @@ def test_video_or_a_clear_message(tmp_path):
         assert out.stat().st_size > 1000
     else:
         assert "offscreen rendering is unavailable" in res.stderr, res.stderr
+
+
+def test_onnx_with_the_right_names_but_wrong_shapes_is_refused(tmp_path, deploy_info):
+    """Refused when loaded, naming the input, instead of crashing inside onnxruntime at the first step."""
+    import warnings
+
+    from omninet_rl.policy import PolicyError, load_onnx
+
+    class Wrong(torch.nn.Module):
+        def forward(self, policy, history):
+            return policy[:, :12] * 0, history[:, :10] * 0
+
+    path = tmp_path / "wrong.onnx"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(Wrong(), (torch.zeros(2, 40), torch.zeros(2, 800)), str(path),
+                          input_names=["policy", "history"], output_names=["actions", "estimates"],
+                          dynamic_axes={k: {0: "b"} for k in ("policy", "history", "actions", "estimates")},
+                          opset_version=17, dynamo=False)
+    path.with_suffix(".json").write_text(__import__("json").dumps(deploy_info))
+    with pytest.raises(PolicyError, match=r"policy has shape \['b', 40\]"):
+        load_onnx(path)

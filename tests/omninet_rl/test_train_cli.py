@@ -69,9 +69,12 @@ def test_presets_and_overrides(train):
     args = train.build_parser().parse_args(["--device", "cpu"])
     cfg = train.resolve_cfg(args)
     assert cfg.preset == "cpu" and cfg.algorithm.use_mixed_precision
-    args = train.build_parser().parse_args(["--device", "cuda", "--num-envs", "8", "--obs-variant", "no-vel"])
+    args = train.build_parser().parse_args(["--device", "cpu", "--preset", "paper", "--num-envs", "8",
+                                            "--obs-variant", "no-vel"])
     cfg = train.resolve_cfg(args)
     assert (cfg.preset, cfg.num_envs, cfg.max_iterations, cfg.obs_variant) == ("paper", 8, 5000, "no-vel")
+    cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--preset", "omni"]))
+    assert cfg.init_policy == "shipped" and cfg.env_overrides["commands"] == "omni" and cfg.save_interval == 25
 
 
 def test_run_then_resume_latest(train, tmp_path, one_thread):
@@ -119,3 +122,23 @@ def test_resume_errors_are_clear(train, tmp_path):
     with pytest.raises(SystemExit, match="does not exist"):
         train.main(["--device", "cpu", "--resume", str(tmp_path / "nope.pt")], log_root=tmp_path,
                    env_factory=make_dummy_env)
+
+
+@pytest.mark.parametrize(("argv", "match"), [
+    (["--num-envs", "0"], "must be a positive integer"),
+    (["--max-iterations", "-3"], "must be >= 0"),
+    (["--save-interval", "0"], "must be a positive integer"),
+])
+def test_bad_numbers_are_refused_by_the_parser(train, argv, match, capsys):
+    with pytest.raises(SystemExit):
+        train.build_parser().parse_args(argv)
+    assert match in capsys.readouterr().err
+
+
+def test_cuda_without_cuda_is_a_clear_error(train):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("CUDA is available here")
+    with pytest.raises(SystemExit, match="CUDA is not available"):
+        train.resolve_cfg(train.build_parser().parse_args(["--device", "cuda"]))
