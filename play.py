@@ -395,6 +395,7 @@ def print_metrics(trace: Any, env: Any, terminations: int, controller: bool, age
               f"{terminations} terminations")
     keys = ["success_rate", "apex_height", "max_base_speed", "min_feet_height_body", "aerial_time",
             "forward_distance", "lateral_distance", "jump_length_over_body", "yaw_per_jump_deg",
+            "cycle_forward_distance", "cycle_lateral_distance", "cycle_yaw_deg", "direction_error_deg",
             "peak_torque_hip", "peak_torque_thigh", "peak_torque_calf",
             "peak_torque_ratio_hip", "peak_torque_ratio_thigh", "peak_torque_ratio_calf",
             "peak_joint_speed_hip", "peak_joint_speed_thigh", "peak_joint_speed_calf",

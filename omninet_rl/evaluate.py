@@ -24,6 +24,8 @@ Metric definitions follow docs/sources.md §S8 (simulation, per jump):
 * forward / lateral distance: base displacement take-off -> touch-down in the heading frame at take-off; jump length
   = its norm, also divided by the body length (Table III) and by the leg length (thigh + calf);
 * yaw per jump: unwrapped heading change take-off -> touch-down [deg];
+* per jump cycle (this lift-off to the next): forward / lateral displacement in the heading frame at lift-off, the
+  heading change, and the direction error between the displacement and the commanded planar velocity [deg];
 * peak torques: max |tau| per joint in the jump window, reported per joint type (max over legs) and as a fraction
   of the actuator limit;
 * estimator RMSE of base height, the 4 foot heights and the body velocity over all steps after settling.
@@ -235,6 +237,15 @@ class JumpRecord:
     jump_length_over_body: float
     jump_length_over_leg: float
     yaw_per_jump_deg: float
+    cycle_forward_distance: float
+    """Heading-frame base displacement from this lift-off to the next one (a whole jump cycle) [m]; NaN for the
+    last jump of a trial."""
+    cycle_lateral_distance: float
+    cycle_yaw_deg: float
+    """Heading change over the whole cycle [deg]."""
+    direction_error_deg: float
+    """Angle between the commanded planar velocity and the cycle's displacement [deg]; NaN without a planar
+    command or a next jump."""
     peak_torque: list[float]
     """Max |tau| per joint (12, policy order) in the jump window."""
     peak_joint_speed: list[float]
@@ -256,6 +267,7 @@ def find_jumps(tr: dict[str, np.ndarray], env: int, dt: float, body_length: floa
     landing = max(0, round(landing_window_s / dt))
     out: list[JumpRecord] = []
     prev_td = -1
+    liftoffs: list[int] = []
     for td in np.flatnonzero(tr["touchdown"]):
         td = int(td)
         f0 = td
@@ -280,6 +292,7 @@ def find_jumps(tr: dict[str, np.ndarray], env: int, dt: float, body_length: floa
         length = float(np.hypot(d[0], d[1]))
         yaw_turn = float(np.sum(_wrap(np.diff(tr["yaw"][lo : td + 1]))))
         flight = slice(f0, td)
+        liftoffs.append(lo)
         out.append(JumpRecord(
             env=env, takeoff_start=ts, liftoff=lo, touchdown=td, window_end=we,
             command=[float(x) for x in tr["command"][lo]],
@@ -294,17 +307,32 @@ def find_jumps(tr: dict[str, np.ndarray], env: int, dt: float, body_length: floa
             jump_length_over_body=length / body_length,
             jump_length_over_leg=length / leg_length,
             yaw_per_jump_deg=math.degrees(yaw_turn),
+            cycle_forward_distance=float("nan"), cycle_lateral_distance=float("nan"), cycle_yaw_deg=float("nan"),
+            direction_error_deg=float("nan"),
             peak_torque=[float(x) for x in np.abs(tr["tau"][ts : we + 1]).max(axis=0)],
             peak_joint_speed=[float(x) for x in np.abs(tr["qd"][ts : we + 1]).max(axis=0)],
             motor_limit_share=[float(x) for x in np.asarray(tr["at_limit"][ts : we + 1], np.float64).mean(axis=0)],
         ))
         prev_td = td
+    for j, nxt in zip(out[:-1], liftoffs[1:]):  # a cycle: this lift-off to the next
+        lo = j.liftoff
+        yaw0 = float(tr["yaw"][lo])
+        d = tr["base_xy"][nxt] - tr["base_xy"][lo]
+        fwd = math.cos(yaw0) * d[0] + math.sin(yaw0) * d[1]
+        lat = -math.sin(yaw0) * d[0] + math.cos(yaw0) * d[1]
+        j.cycle_forward_distance, j.cycle_lateral_distance = float(fwd), float(lat)
+        j.cycle_yaw_deg = math.degrees(float(np.sum(_wrap(np.diff(tr["yaw"][lo : nxt + 1])))))
+        vx, vy = j.command[0], j.command[1]
+        if math.hypot(vx, vy) > 1e-6 and math.hypot(fwd, lat) > 1e-6:
+            err = math.atan2(lat, fwd) - math.atan2(vy, vx)
+            j.direction_error_deg = abs(math.degrees((err + math.pi) % (2 * math.pi) - math.pi))
     return out
 
 
 JUMP_METRICS: tuple[str, ...] = (
     "apex_height", "max_base_speed", "min_feet_height_body", "aerial_time", "forward_distance", "lateral_distance",
-    "jump_length", "jump_length_over_body", "jump_length_over_leg", "yaw_per_jump_deg",
+    "jump_length", "jump_length_over_body", "jump_length_over_leg", "yaw_per_jump_deg", "cycle_forward_distance",
+    "cycle_lateral_distance", "cycle_yaw_deg", "direction_error_deg",
 )
 TORQUE_METRICS: tuple[str, ...] = tuple(f"peak_torque_{j}" for j in JOINT_TYPES) + tuple(
     f"peak_torque_ratio_{j}" for j in JOINT_TYPES)
@@ -326,6 +354,10 @@ METRIC_LABELS: dict[str, str] = {
     "jump_length_over_body": "Length / body",
     "jump_length_over_leg": "Length / leg",
     "yaw_per_jump_deg": "Yaw / jump [deg]",
+    "cycle_forward_distance": "Forward / cycle [m]",
+    "cycle_lateral_distance": "Lateral / cycle [m]",
+    "cycle_yaw_deg": "Yaw / cycle [deg]",
+    "direction_error_deg": "Direction error [deg]",
     "peak_torque_hip": "Hip [N m]",
     "peak_torque_thigh": "Thigh [N m]",
     "peak_torque_calf": "Calf [N m]",
@@ -356,7 +388,8 @@ def trial_metrics(tr: dict[str, np.ndarray], jumps: list[JumpRecord], torque_lim
     m: dict[str, float] = {}
     m["success_rate"] = sum(j.success for j in jumps) / len(jumps) if jumps else 0.0
     for k in JUMP_METRICS:
-        m[k] = float(np.mean([getattr(j, k) for j in jumps])) if jumps else float("nan")
+        vals = [getattr(j, k) for j in jumps if math.isfinite(getattr(j, k))]
+        m[k] = float(np.mean(vals)) if vals else float("nan")
     for t, name in enumerate(JOINT_TYPES):
         if jumps:
             peaks = np.array([j.peak_torque for j in jumps])[:, t::3]  # (jumps, 4 legs)
@@ -663,6 +696,10 @@ def markdown_report(report: dict[str, Any]) -> str:
         "",
         _table(report, ["forward_distance", "lateral_distance", "jump_length", "jump_length_over_body",
                         "jump_length_over_leg", "yaw_per_jump_deg"]),
+        "",
+        "Per jump cycle (one lift-off to the next: flight plus stance):",
+        "",
+        _table(report, ["cycle_forward_distance", "cycle_lateral_distance", "cycle_yaw_deg", "direction_error_deg"]),
         "",
         "## Peak joint torques in the jump window (max over legs) vs the actuator limits",
         "",

@@ -75,6 +75,7 @@ def test_find_jumps_metric_definitions():
     assert j.jump_length_over_body == pytest.approx(j.jump_length / 0.7)
     assert j.jump_length_over_leg == pytest.approx(j.jump_length / 0.4)
     assert j.yaw_per_jump_deg == pytest.approx(270.0, abs=1e-6)  # unwrapped through +-180
+    assert math.isnan(j.cycle_forward_distance)  # the only jump: no next lift-off
     assert j.peak_torque[2] == pytest.approx(40.0) and j.peak_torque[1] == pytest.approx(1.0)
     assert j.peak_joint_speed[2] == pytest.approx(14.0) and j.peak_joint_speed[5] == 0.0
     assert j.motor_limit_share[2] == pytest.approx(3 / 34) and j.motor_limit_share[1] == 0.0
@@ -200,3 +201,19 @@ def test_evaluate_refuses_the_training_seed():
     agent.info = {"network": {"train_seed": 10_000}}
     with pytest.raises(ValueError, match="training seed"):
         ev.evaluate(agent, cfg=ev.EvalCfg(trials=1, duration_s=0.1), verbose=False)
+
+
+def test_cycle_metrics_span_lift_off_to_lift_off():
+    """Two identical jumps 40 steps apart: a cycle moves the base (0.1, 0.8) world at heading 90 deg = 0.8 forward,
+    -0.1 lateral; the command is straight forward, so the direction error is atan(0.1 / 0.8)."""
+    one = synthetic_trace(yaw_total_deg=0.0)
+    two = {k: np.concatenate([v, v[:40]]) if k != "base_xy" else np.concatenate([v, v[:40] + v[-1]])
+           for k, v in one.items()}
+    two["yaw"] = np.full(len(two["yaw"]), np.pi / 2)
+    jumps = ev.find_jumps(two, 0, DT, 0.7, 0.4)
+    assert len(jumps) == 2
+    j = jumps[0]
+    assert j.cycle_forward_distance == pytest.approx(0.8) and j.cycle_lateral_distance == pytest.approx(-0.1)
+    assert j.cycle_yaw_deg == pytest.approx(0.0, abs=1e-9)
+    assert j.direction_error_deg == pytest.approx(math.degrees(math.atan2(0.1, 0.8)))
+    assert math.isnan(jumps[1].cycle_forward_distance)
