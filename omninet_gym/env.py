@@ -91,7 +91,7 @@ class OmniJumpEnv(gym.Env):
         self.num_envs = num_envs
         self.device = normalize_device(device)
         # gymnasium convention: no seed -> a random one, recorded so the run can be repeated
-        self.seed = int(np.random.SeedSequence().entropy % 2**31) if seed is None else int(seed)
+        self.seed = int(np.random.SeedSequence().entropy) % 2**31 if seed is None else int(seed)  # type: ignore[arg-type]
         self.robot = get_robot(cfg.robot)
         self.gen = torch.Generator(device=self.device).manual_seed(self.seed)
         self.step_dt = cfg.sim.dt * cfg.sim.decimation

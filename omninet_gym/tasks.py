@@ -232,11 +232,38 @@ def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None,
     return cfg
 
 
+WIDE_COMMAND_RANGES: dict[str, tuple[float, float]] = {
+    "lin_vel_x": (-5.0, 5.0),
+    "lin_vel_y": (-5.0, 5.0),
+    "yaw_rate": (-20.0, 20.0),
+    "height": (0.0, 2.0),
+}
+"""Command ranges of play/eval envs: wide, so the env never clips; leaving the *trained* ranges is warned about
+as extrapolation (``omninet_rl.evaluate.CommandChecker``) instead."""
+
+
+def make_eval_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False, terminations: str = "paper",
+                  motor: str = "dcmotor") -> EnvCfg:
+    """The evaluation / play preset: the play config (long episodes, no command resampling) with wide command
+    ranges, and optionally the training randomisation."""
+    cfg = make_cfg(task, robot, play=True)
+    cfg.motor = motor
+    if randomize:
+        cfg.randomization = make_cfg(task, robot).randomization
+    c = cfg.commands
+    c.lin_vel_x, c.lin_vel_y = WIDE_COMMAND_RANGES["lin_vel_x"], WIDE_COMMAND_RANGES["lin_vel_y"]
+    c.yaw_rate, c.height = WIDE_COMMAND_RANGES["yaw_rate"], WIDE_COMMAND_RANGES["height"]
+    c.height_levels = None
+    cfg.terrain = dataclasses.replace(cfg.terrain, type=terrain)
+    return with_terminations(cfg, terminations)
+
+
 __all__ = [
     "COMMAND_STAGES",
     "REWARD_PRESETS",
     "TASKS",
     "TERMINATION_SETS",
+    "WIDE_COMMAND_RANGES",
     "AuthorsJumpRewardsCfg",
     "FlightAuthorsJumpRewardsCfg",
     "FlightAuthorsPoseJumpRewardsCfg",
@@ -246,5 +273,6 @@ __all__ = [
     "ShapedJumpRewardsCfg",
     "TrotRewardsCfg",
     "make_cfg",
+    "make_eval_cfg",
     "with_terminations",
 ]

@@ -171,3 +171,20 @@ def test_initial_state_noise():
     inside = (env.default_joint_pos * 0.5 > lo) & (env.default_joint_pos * 1.5 < hi)
     assert q[:, inside].std() > 0.1
     assert env.state.base_lin_vel_w.abs().max() <= 0.5 + 1e-5
+
+
+def test_env_step_applies_each_envs_drawn_delay():
+    """Through env.step: each env's drawn delay reaches the physics (the same state as a backend replay with that
+    delay), and envs with different delays end in different states."""
+    env = _env(2, actuation_delay=True)
+    env.randomizer.delay_substeps[:] = torch.tensor([0, 2])
+    _hold(env)
+    action = torch.tensor([0.0, 1.6, -1.6] * 4).expand(2, 12)
+    env.step(action)
+    stepped = env.backend.state().qpos.clone()
+    targets = env.default_joint_pos + env.cfg.actions.scale * action
+    targets = torch.maximum(torch.minimum(targets, env.joint_range[:, 1]), env.joint_range[:, 0])
+    _hold(env)
+    env.backend.step(targets, env.cfg.sim.decimation, torch.tensor([0, 2]))
+    torch.testing.assert_close(stepped, env.backend.state().qpos, atol=1e-9, rtol=0)
+    assert (stepped[0, 7:] - stepped[1, 7:]).abs().max() > 1e-3
