@@ -162,6 +162,13 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def has_display() -> bool:
+    """A native window can open: an X or Wayland display on Linux (macOS and Windows always have one)."""
+    if sys.platform != "linux":
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 def parse_rerun(values: list[str] | None) -> tuple[str | None, str | None]:
     """``--rerun`` values -> (mode, path); raises ValueError with the usage."""
     if not values:
@@ -176,6 +183,9 @@ def parse_rerun(values: list[str] | None) -> tuple[str | None, str | None]:
     if mode in ("spawn", "serve"):
         if rest:
             raise ValueError(f"--rerun {mode} takes no file name")
+        if mode == "spawn" and not has_display():
+            raise ValueError("--rerun spawn opens a native viewer window, but there is no display (DISPLAY / "
+                             "WAYLAND_DISPLAY unset); use --rerun serve (web viewer) or --rerun save run.rrd")
         return mode, None
     raise ValueError(f"unknown --rerun mode {mode!r}; use save PATH.rrd, spawn or serve")
 

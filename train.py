@@ -33,6 +33,7 @@ import torch
 import yaml
 from omninet_robots import MOTORS
 
+from omninet_gym.tasks import REWARD_PRESETS
 from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint, to_plain
 from omninet_rl.config import LOGGERS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.estimator import OBS_VARIANTS
@@ -80,8 +81,10 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Logs: logs/<task>-<robot>/<timestamp>_<name>/ (config.yaml, TensorBoard, model_<it>.pt, exported/). "
         "Multi-GPU: torchrun --nproc_per_node=G train.py ... --device cuda (one env per rank, seed+rank).",
     )
-    p.add_argument("--task", choices=TASKS, default="jump", help="jump (paper) or trot (the gait-switch partner)")
-    p.add_argument("--robot", choices=ROBOTS, default="go2", help="robot model")
+    p.add_argument("--task", default="jump", metavar="TASK|ID",
+                   help="jump (paper) or trot (the gait-switch partner), or a registered id such as OmniJump-Go2-v0 "
+                        "(then it also sets --robot)")
+    p.add_argument("--robot", choices=ROBOTS, default=None, help="robot model (default go2)")
     p.add_argument("--num-envs", type=_positive_int, default=None, metavar="N",
                    help="parallel envs per process (default: from the preset, paper 4096, cpu 1024)")
     p.add_argument("--max-iterations", type=_non_negative_int, default=None, metavar="K",
@@ -104,9 +107,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=PRESETS, default=None,
                    help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/learner.md), "
                    "bf16 update (default: cpu on a CPU device, paper on CUDA)")
-    p.add_argument("--rewards", default=None, metavar="PRESET",
-                   help="env reward preset (omninet_gym.tasks.REWARD_PRESETS: paper, paper_flight, authors, trot; "
-                        "default: paper for jump, trot for trot)")
+    p.add_argument("--rewards", default=None, choices=list(REWARD_PRESETS), metavar="PRESET",
+                   help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks; default: paper for "
+                        "jump, trot for trot; the shipped jump policies use flight_authors)")
+    p.add_argument("--terrain", choices=["flat", "rough"], default=None,
+                   help="ground to train on: flat (default) or rough (height field)")
     p.add_argument("--backend", choices=["cpu", "warp"], default=None,
                    help="simulation backend: cpu (MuJoCo batch, default) or warp (MuJoCo Warp, for --device cuda)")
     p.add_argument("--estimator-xy", choices=["spawn", "window"], default=None,
@@ -156,7 +161,7 @@ def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | Non
 
 def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
                  backend: str | None = None, estimator_xy: str | None = None, terminations: str | None = None,
-                 commands: str | None = None, motor: str | None = None) -> Any:
+                 commands: str | None = None, motor: str | None = None, terrain: str | None = None) -> Any:
     """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``."""
     import gymnasium as gym
 
@@ -164,7 +169,7 @@ def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, r
 
     return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
                     backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands,
-                    motor=motor)
+                    motor=motor, terrain=terrain)
 
 
 def start_from_policy(runner: Any, cfg: TrainCfg) -> dict:
@@ -211,8 +216,27 @@ def new_run_dir(log_root: str | os.PathLike, task: str, robot: str, run_name: st
     return path
 
 
+def resolve_task(args: argparse.Namespace) -> None:
+    """``--task`` as a task name or a registered id (which also names the robot); fills in ``args.robot``."""
+    if args.task in TASKS:
+        args.robot = args.robot or "go2"
+        return
+    from omninet_gym.registry import TASK_IDS
+
+    if args.task not in TASK_IDS:
+        raise SystemExit(f"error: --task {args.task!r}: not a task ({', '.join(TASKS)}) or a registered id "
+                         f"({', '.join(sorted(TASK_IDS))})")
+    task, robot, play = TASK_IDS[args.task]
+    if play:
+        raise SystemExit(f"error: --task {args.task}: a -Play variant is for play.py / evaluate, not training")
+    if args.robot not in (None, robot):
+        raise SystemExit(f"error: --task {args.task} is a {robot} task, but --robot {args.robot} was given")
+    args.task, args.robot = task, robot
+
+
 def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
     """TrainCfg from the preset and the flags given."""
+    resolve_task(args)
     device = args.device or ("cuda" if torch.cuda.is_available() else "cpu")
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise SystemExit(f"error: --device {device}: CUDA is not available here (torch {torch.__version__}); "
@@ -279,7 +303,7 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     factory = env_factory or make_gym_env
     env_kwargs = dict(cfg.env_overrides)  # the preset's env options, then the flags given
     env_kwargs.update({k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands",
-                                                      "motor") if getattr(args, k) is not None})
+                                                      "motor", "terrain") if getattr(args, k) is not None})
     env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed, **env_kwargs)
     try:
         run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
@@ -319,6 +343,10 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
                 flush=True,
             )
         runner.learn(cfg.max_iterations, init_at_random_ep_len=cfg.init_at_random_ep_len)
+        if run_dir is not None and cfg.max_iterations > 0:
+            last = runner.current_learning_iteration
+            print(f"[omninet] saved {run_dir / f'model_{last}.pt'}; exported to {run_dir / 'exported'} "
+                  "(policy.onnx, policy.pt, policy.json)", flush=True)
     finally:
         env.close()
     return run_dir

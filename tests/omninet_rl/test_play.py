@@ -176,3 +176,14 @@ def test_onnx_with_the_right_names_but_wrong_shapes_is_refused(tmp_path, deploy_
     path.with_suffix(".json").write_text(__import__("json").dumps(deploy_info))
     with pytest.raises(PolicyError, match=r"policy has shape \['b', 40\]"):
         load_onnx(path)
+
+
+def test_rerun_spawn_without_a_display_fails_fast(monkeypatch):
+    import play
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(play.sys, "platform", "linux")
+    with pytest.raises(ValueError, match="no display"):
+        play.parse_rerun(["spawn"])
+    assert play.parse_rerun(["serve"]) == ("serve", None)

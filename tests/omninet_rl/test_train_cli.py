@@ -89,6 +89,7 @@ def test_run_then_resume_latest(train, tmp_path, one_thread):
     assert run1 is not None and run1.parent == tmp_path / "jump-go2" and run1.name.endswith("_first")
     assert [p.name for p in list_checkpoints(run1)] == ["model_0.pt"]
     assert (run1 / "exported" / "policy.onnx").is_file() and (run1 / "exported" / "policy.json").is_file()
+    assert f"saved {run1 / 'model_0.pt'}; exported to {run1 / 'exported'}" in out.getvalue()
     events = EventAccumulator(str(run1))
     events.Reload()
     tags = set(events.Tags()["scalars"])
@@ -142,3 +143,17 @@ def test_cuda_without_cuda_is_a_clear_error(train):
         pytest.skip("CUDA is available here")
     with pytest.raises(SystemExit, match="CUDA is not available"):
         train.resolve_cfg(train.build_parser().parse_args(["--device", "cuda"]))
+
+
+def test_task_accepts_a_registered_id_and_help_lists_every_reward_preset(train):
+    from omninet_gym.tasks import REWARD_PRESETS
+
+    args = train.build_parser().parse_args(["--task", "OmniTrot-Aliengo-v0", "--device", "cpu"])
+    cfg = train.resolve_cfg(args)
+    assert (cfg.task, cfg.robot) == ("trot", "aliengo")
+    with pytest.raises(SystemExit, match="not a task"):
+        train.resolve_cfg(train.build_parser().parse_args(["--task", "Backflip-v0", "--device", "cpu"]))
+    with pytest.raises(SystemExit, match="is a go2 task"):
+        train.resolve_cfg(train.build_parser().parse_args(["--task", "OmniJump-Go2-v0", "--robot", "aliengo"]))
+    text = train.build_parser().format_help()
+    assert all(name in text for name in REWARD_PRESETS) and "--terrain" in text
