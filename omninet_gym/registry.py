@@ -11,16 +11,10 @@ from omninet_robots import ROBOTS, check_motor
 from .config import EnvCfg
 from .env import OmniJumpEnv
 from .tasks import TASKS, make_cfg, with_terminations
+from .variants import VARIANTS, _Play
 
 TASK_IDS: dict[str, tuple[str, str, bool]] = {
-    "OmniJump-Go2-v0": ("jump", "go2", False),
-    "OmniJump-Aliengo-v0": ("jump", "aliengo", False),
-    "OmniTrot-Go2-v0": ("trot", "go2", False),
-    "OmniTrot-Aliengo-v0": ("trot", "aliengo", False),
-    "OmniJump-Go2-Play-v0": ("jump", "go2", True),
-    "OmniJump-Aliengo-Play-v0": ("jump", "aliengo", True),
-    "OmniTrot-Go2-Play-v0": ("trot", "go2", True),
-    "OmniTrot-Aliengo-Play-v0": ("trot", "aliengo", True),
+    env_id: (cls().task, cls().robot, issubclass(cls, _Play)) for env_id, cls in VARIANTS.items()
 }
 """Registered ids -> (task, robot, play variant)."""
 

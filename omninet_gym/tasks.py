@@ -8,8 +8,6 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from omninet_robots import get_robot
-
 from . import rewards as R
 from .config import CommandsCfg, CurriculumCfg, EnvCfg, RewardTerm, term
 
@@ -138,8 +136,8 @@ class TrotRewardsCfg:
     joint_torque: RewardTerm = term(R.joint_torque, -1e-5)
     action_rate: RewardTerm = term(R.action_rate, -0.01)
     joint_acc: RewardTerm = term(R.joint_acc, -2.5e-7)
-    feet_air_time: RewardTerm = term(R.feet_air_time, 1.0)
-    """Rewards swing phases longer than the threshold (0.25 s for a trot, set in make_cfg)."""
+    feet_air_time: RewardTerm = term(R.feet_air_time, 1.0, threshold=0.25)
+    """Rewards swing phases longer than 0.25 s (a trot's swing; the authors' jump config used 0.5 s)."""
     base_height: RewardTerm = term(R.base_height, -10.0, target=0.32)
     """Hold the trot height (stand/trot command 0.32 m)."""
     lin_vel_z: RewardTerm = term(R.lin_vel_z, -2.0)
@@ -202,33 +200,29 @@ OMNI_CURRICULUM = CurriculumCfg(
 
 def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None, play: bool = False,
              commands: str = "full") -> EnvCfg:
-    """The env config of ``task`` on ``robot`` (``rewards`` picks a preset of ``REWARD_PRESETS``; ``play``: a
-    single-env-friendly variant with long episodes and no randomisation; ``commands`` a ``COMMAND_STAGES`` entry)."""
-    if task not in TASKS:
-        raise ValueError(f"unknown task {task!r}; valid tasks: {list(TASKS)}")
-    get_robot(robot)  # validates the name
-    preset = rewards or ("paper" if task == "jump" else "trot")
-    if preset not in REWARD_PRESETS:
-        raise ValueError(f"unknown rewards preset {preset!r}; valid: {list(REWARD_PRESETS)}")
-    cfg = EnvCfg(task=task, robot=robot, rewards=REWARD_PRESETS[preset]())
-    if commands not in COMMAND_STAGES:
-        raise ValueError(f"unknown command stage {commands!r}; valid: {list(COMMAND_STAGES)}")
-    if task == "trot":
-        cfg.commands = CommandsCfg(stand_probability=1.0, min_speed=0.1)
-        cfg.rewards.feet_air_time.params["threshold"] = 0.25
-    if commands == "in_place":
+    """The declared config of ``task`` on ``robot`` (``omninet_gym.variants``; ``play``: its -Play variant), with
+    ``rewards`` (a ``REWARD_PRESETS`` name) and ``commands`` (a ``COMMAND_STAGES`` name) swapped in."""
+    from .variants import variant_cfg
+
+    cfg = variant_cfg(task, robot, play)
+    if rewards is not None:
+        if rewards not in REWARD_PRESETS:
+            raise ValueError(f"unknown rewards preset {rewards!r}; valid: {list(REWARD_PRESETS)}")
+        cfg.rewards = REWARD_PRESETS[rewards]()
+    return with_commands(cfg, commands)
+
+
+def with_commands(cfg: EnvCfg, stage: str) -> EnvCfg:
+    """``cfg`` with the command stage ``stage`` of ``COMMAND_STAGES`` (``full`` leaves it as declared)."""
+    if stage not in COMMAND_STAGES:
+        raise ValueError(f"unknown command stage {stage!r}; valid: {list(COMMAND_STAGES)}")
+    if stage == "in_place":
         c = cfg.commands
         c.lin_vel_x, c.lin_vel_y, c.yaw_rate = (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
-    if commands == "omni":
-        cfg.commands = dataclasses.replace(OMNI_COMMANDS)
+    elif stage == "omni":
+        resampling = cfg.commands.resampling_time_s
+        cfg.commands = dataclasses.replace(OMNI_COMMANDS, resampling_time_s=resampling)
         cfg.curriculum = dataclasses.replace(OMNI_CURRICULUM)
-    if play:
-        cfg.terminations = dataclasses.replace(cfg.terminations, episode_length_s=3600.0)
-        r = cfg.randomization
-        for f in ("payload", "friction", "com_shift", "motor_strength", "actuation_delay", "joint_friction", "push"):
-            setattr(r, f, False)
-        r.init_joint_scale, r.init_base_velocity = (1.0, 1.0), 0.0
-        cfg.commands.resampling_time_s = 1e9
     return cfg
 
 
@@ -274,5 +268,6 @@ __all__ = [
     "TrotRewardsCfg",
     "make_cfg",
     "make_eval_cfg",
+    "with_commands",
     "with_terminations",
 ]

@@ -231,3 +231,20 @@ def test_write_state_refuses_non_finite_states(small_env):
     qpos[0, 2], qvel[0, 0] = 0.34, float("inf")
     with pytest.raises(ValueError, match="finite"):
         env.write_state([0], qpos, qvel)
+
+
+def test_every_registered_id_is_a_declared_config():
+    """``gym.make(id)`` builds exactly the declared config class of that id (no string patching on the way)."""
+    from omninet_gym.variants import VARIANTS
+
+    for env_id, cls in VARIANTS.items():
+        task, robot, play = TASK_IDS[env_id]
+        env_cfg = cls()
+        assert (env_cfg.task, env_cfg.robot) == (task, robot)
+        assert (env_cfg.terminations.episode_length_s == 3600.0) is play
+        assert env_cfg.randomization.payload is not play
+        if task == "trot":
+            assert env_cfg.commands.stand_probability == 1.0
+            assert env_cfg.rewards.feet_air_time.params["threshold"] == 0.25
+    env = gym.make("OmniTrot-Aliengo-Play-v0", num_envs=1)
+    assert type(env.cfg).__name__ == "AliengoTrotPlayEnvCfg"
