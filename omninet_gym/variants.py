@@ -102,7 +102,7 @@ class AliengoTrotPlayEnvCfg(Go2TrotPlayEnvCfg):
     robot: str = "aliengo"
 
 
-VARIANTS: dict[str, type[EnvCfg]] = {
+VARIANTS: dict[str, type] = {
     "OmniJump-Go2-v0": Go2JumpEnvCfg,
     "OmniJump-Aliengo-v0": AliengoJumpEnvCfg,
     "OmniTrot-Go2-v0": Go2TrotEnvCfg,
