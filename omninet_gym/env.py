@@ -19,7 +19,6 @@ import torch
 from omninet_robots import JOINT_NAMES, check_motor, get_robot
 from tensordict import TensorDict
 
-from . import terminations as T
 from .commands import CommandManager
 from .config import CurriculumCfg, EnvCfg
 from .curriculum import assist_fraction, assist_velocity, command_scale
@@ -32,6 +31,7 @@ from .randomization import DomainRandomizer
 from .rewards import RewardManager
 from .robot_state import RobotState
 from .sim import make_backend
+from .terminations import TerminationManager
 from .terrain import prepare_terrain
 
 OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_scan")
@@ -119,6 +119,7 @@ class OmniJumpEnv(gym.Env):
         self.commands.scale = command_scale(cfg.curriculum, 0)
         self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
         self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device)
+        self.termination_manager = TerminationManager(cfg.terminations)
         self.history = History(
             num_envs, cfg.observations.history_length, sum(n for _, n, _ in POLICY_LAYOUT), self.device
         )
@@ -132,8 +133,6 @@ class OmniJumpEnv(gym.Env):
         self.spawn_xy = torch.zeros(n, 2, device=dev)
         self.xy_history = History(n, cfg.observations.history_length, 2, dev)
         """Base (x, y) of the frames in the history window, oldest first (``estimator_xy="window"``)."""
-        self.feet_air_time = torch.zeros(n, 4, device=dev)
-        self.feet_air_time_at_contact = torch.zeros(n, 4, device=dev)
         self.common_step_counter = 0
         self.num_assists = 0
         """Take-off assists applied since construction (``CurriculumCfg.takeoff_assist``)."""
@@ -221,15 +220,9 @@ class OmniJumpEnv(gym.Env):
             height_cmd=self.commands.command[:, 3],
             is_jump_cmd=self.commands.is_jump,
         )
-        self._update_feet_air_time()
         self._curriculum()
 
-        contact_term = T.body_contact(s, c.terminations)
-        roll_term = T.bad_roll(s, c.terminations)
-        terminated = contact_term | roll_term | diverged
-        time_out = self.episode_length_buf >= self.max_episode_length
-        out_of_bounds = ~self.terrain.inside(s.base_pos[:, :2]) & ~terminated
-        truncated = (time_out | out_of_bounds) & ~terminated
+        terminated, truncated = self.termination_manager.compute(self, diverged)
 
         reward = self.reward_manager.compute(self)
         reward = torch.where(diverged, torch.zeros_like(reward), reward)
@@ -243,10 +236,7 @@ class OmniJumpEnv(gym.Env):
             jumps = self.jump.num_jumps[reset_ids].sum()
             if jumps > 0:
                 log["Jump/episode_success_rate"] = float(self.jump.num_success[reset_ids].sum() / jumps)
-            log["Episode_Termination/body_contact"] = float(contact_term[reset_ids].sum())
-            log["Episode_Termination/bad_roll"] = float(roll_term[reset_ids].sum())
-            log["Episode_Termination/time_out"] = float(time_out[reset_ids].sum())
-            log["Episode_Termination/out_of_bounds"] = float(out_of_bounds[reset_ids].sum())
+            log.update(self.termination_manager.episode_log(reset_ids))
             self._reset_idx(reset_ids)
         n_div = int(diverged.sum())
         self.num_divergences += n_div
@@ -310,13 +300,6 @@ class OmniJumpEnv(gym.Env):
         self.state.projected_gravity[diverged, 2] = -1.0
         self.state.base_height[diverged] = self.robot.nominal_height
 
-    def _update_feet_air_time(self) -> None:
-        contact = self.jump.contact_filt
-        first = (self.feet_air_time > 0) & contact
-        self.feet_air_time = self.feet_air_time + self.step_dt
-        self.feet_air_time_at_contact = torch.where(first, self.feet_air_time, torch.zeros_like(self.feet_air_time))
-        self.feet_air_time = torch.where(contact, torch.zeros_like(self.feet_air_time), self.feet_air_time)
-
     def _log_jumps(self, log: dict[str, float]) -> None:
         td = self.jump.touchdown & self.commands.is_jump
         if td.any():
@@ -363,8 +346,6 @@ class OmniJumpEnv(gym.Env):
         self.xy_history.fill(env_ids, qpos[:, :2])
         self.action[env_ids] = 0.0
         self.last_action[env_ids] = 0.0
-        self.feet_air_time[env_ids] = 0.0
-        self.feet_air_time_at_contact[env_ids] = 0.0
         self._refresh_state(env_ids)
         frame = self._policy_frame()
         self.history.fill(env_ids, frame[env_ids])

@@ -76,6 +76,10 @@ class JumpTracker:
         """Touch-downs of jump commands this episode."""
         self.num_success = torch.zeros(n, dtype=torch.long, device=device)
         """Successful jumps this episode."""
+        self.feet_air_time = torch.zeros(n, 4, device=device)
+        """Seconds each foot has been off the ground (filtered contact)."""
+        self.feet_air_time_at_contact = torch.zeros(n, 4, device=device)
+        """On a foot's first contact step: how long it was in the air; 0 otherwise (the gait reward's input)."""
 
     def reset(self, env_ids: torch.Tensor) -> None:
         """Forget all jump state of ``env_ids`` (episode start)."""
@@ -96,6 +100,8 @@ class JumpTracker:
         self.jump_displacement[env_ids] = 0.0
         self.num_jumps[env_ids] = 0
         self.num_success[env_ids] = 0
+        self.feet_air_time[env_ids] = 0.0
+        self.feet_air_time_at_contact[env_ids] = 0.0
 
     def update(
         self,
@@ -133,6 +139,12 @@ class JumpTracker:
         self.num_success += self.success.long()
         self.jump_displacement = torch.where(td[:, None], base_xy - self.takeoff_xy, self.jump_displacement)
         self.since_touchdown = torch.where(td, 0.0, self.since_touchdown + self.step_dt)
+        # per-foot air time (the trot task's gait term)
+        foot_down = self.contact_filt
+        first = (self.feet_air_time > 0) & foot_down
+        air = self.feet_air_time + self.step_dt
+        self.feet_air_time_at_contact = torch.where(first, air, torch.zeros_like(air))
+        self.feet_air_time = torch.where(foot_down, torch.zeros_like(air), air)
         # phases
         phase = torch.full_like(self.phase, int(Phase.STANCE))
         phase = torch.where(any_contact & (base_vel_z > c.takeoff_velocity), int(Phase.TAKEOFF), phase)

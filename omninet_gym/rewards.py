@@ -106,8 +106,9 @@ def joint_acc(env: OmniJumpEnv) -> torch.Tensor:
 # -- gait (trot task) ----------------------------------------------------------------------------------
 def feet_air_time(env: OmniJumpEnv, threshold: float = 0.5) -> torch.Tensor:
     """sum_f (t_air,f - threshold) on each foot's first contact, only while a planar velocity is commanded."""
-    first_contact = env.feet_air_time_at_contact > 0
-    r = ((env.feet_air_time_at_contact - threshold) * first_contact).sum(dim=1)
+    at_contact = env.jump.feet_air_time_at_contact
+    first_contact = at_contact > 0
+    r = ((at_contact - threshold) * first_contact).sum(dim=1)
     return r * (env.commands.command[:, :2].norm(dim=1) > 0.1)
 
 

@@ -159,3 +159,20 @@ def test_pose_terms_switch_with_phase(hop):
         assert all(a <= i for a, i in zip(active, inside)), name  # never outside its phase
         assert sum(a for a, i in zip(active, inside) if i) >= sum(inside) - 1, name  # on (almost) throughout it
         assert all(float(r["pose_terms"][name][0]) <= 0 for r in log)  # penalties
+
+
+def test_feet_air_time_is_reported_on_the_first_contact_step():
+    """One foot lifts for 3 raw steps (2 filtered airborne steps): its first contact reports 3 x dt (the same
+    accumulation as the env had before the tracker owned it)."""
+    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
+    down, h = torch.full((1, 4), 50.0), torch.full((1,), 0.34)
+    lifted = down.clone()
+    lifted[0, 1] = 0.0
+    args = (torch.zeros(1), torch.zeros(1, 2), torch.full((1,), 0.32), torch.zeros(1, dtype=torch.bool))
+    seen = []
+    for f in (down, lifted, lifted, lifted, down, down):
+        tr.update(f, h, *args)
+        seen.append(float(tr.feet_air_time_at_contact[0, 1]))
+    assert seen[:4] == [0.0, 0.0, 0.0, 0.0] and seen[4] == pytest.approx(3 * 0.02) and seen[5] == 0.0
+    tr.reset(torch.tensor([0]))
+    assert float(tr.feet_air_time.abs().max()) == 0.0

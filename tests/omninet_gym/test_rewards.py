@@ -35,6 +35,7 @@ def fake_env(**over):
         apex=torch.tensor([0.60, 0.34]),
         success=torch.tensor([True, False]),
         phase=torch.tensor([int(Phase.FLIGHT_ASCENDING), int(Phase.STANCE)]),
+        feet_air_time_at_contact=torch.tensor([[0.0, 0.7, 0.0, 0.0], [0.3, 0.0, 0.0, 0.0]]),
     )
     jump.phase_mask = lambda *ps: sum((jump.phase == int(p)) for p in ps).bool()
     commands = SimpleNamespace(command=torch.tensor([[0.8, 0.1, 0.3, 0.65], [0.0, 0.0, 0.0, 0.32]]))
@@ -49,7 +50,6 @@ def fake_env(**over):
         step_dt=0.02,
         default_joint_pos=q0,
         pose_targets={"aerial": q0, "prelanding": q0 + 1, "landing": q0},
-        feet_air_time_at_contact=torch.tensor([[0.0, 0.7, 0.0, 0.0], [0.3, 0.0, 0.0, 0.0]]),
         num_envs=2,
         device=torch.device("cpu"),
     )
