@@ -15,6 +15,7 @@ setup(
         "omninet_gym",
         "omninet_gym.sim",
         "omninet_rl",
+        "omninet_rl.rsl",
         "omninet_robots",
         "omninet_robots.go2",
         "omninet_robots.aliengo",

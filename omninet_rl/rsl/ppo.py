@@ -1,0 +1,181 @@
+"""PPO whose per-mini-batch loss is β·L_reg + (1−β)·L_policy (paper eq. 4); the only re-implemented part of
+rsl-rl, guarded by a hash of the upstream ``PPO.update`` it follows."""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import warnings
+from typing import Any, cast
+
+import torch
+from rsl_rl.algorithms import PPO
+from rsl_rl.models import MLPModel
+from torch import nn
+
+from .actor import EstimatorActorModel
+
+RSL_RL_VERSION = "5.5.1"
+"""The rsl-rl-lib version :meth:`EstimatorPPO.update` was re-implemented from."""
+
+PPO_UPDATE_SHA256 = "70ae0e38b5fc39e2"
+"""First 16 hex digits of sha256(inspect.getsource(rsl_rl PPO.update)) in 5.5.1; a test guards it."""
+
+
+def upstream_update_hash() -> str:
+    """Hash of the installed rsl-rl ``PPO.update`` source (see :data:`PPO_UPDATE_SHA256`)."""
+    return hashlib.sha256(inspect.getsource(PPO.update).encode()).hexdigest()[:16]
+
+
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# PPO with the β-weighted regression loss
+# ---------------------------------------------------------------------------------------------------------------
+class EstimatorPPO(PPO):
+    """PPO with Loss = β·L_reg + (1−β)·L_policy per mini-batch (paper eq. 4); one Adam over everything.
+
+    :meth:`update` re-implements rsl-rl 5.5.1 ``PPO.update`` (guarded by :data:`PPO_UPDATE_SHA256`) with the
+    mini-batch loss factored into :meth:`compute_loss`. RND, symmetry and recurrent models are not supported.
+    """
+
+    actor: EstimatorActorModel
+
+    def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
+                 fused_optimizer: bool = False, **kwargs: Any) -> None:
+        if not isinstance(actor, EstimatorActorModel):
+            raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
+        if kwargs.get("rnd_cfg") or kwargs.get("symmetry_cfg"):
+            raise ValueError("EstimatorPPO does not support rnd_cfg or symmetry_cfg")
+        if actor.is_recurrent or critic.is_recurrent:
+            raise ValueError("EstimatorPPO supports feed-forward models only")
+        if not 0.0 <= estimator_beta <= 1.0:
+            raise ValueError(f"estimator_beta must be in [0, 1], got {estimator_beta}")
+        if upstream_update_hash() != PPO_UPDATE_SHA256:
+            warnings.warn(
+                f"rsl-rl PPO.update differs from {RSL_RL_VERSION} (hash {upstream_update_hash()}); "
+                "EstimatorPPO.update is a re-implementation of that version — review it against the new one",
+                stacklevel=2,
+            )
+        super().__init__(actor, critic, storage, **kwargs)
+        self.estimator_beta = float(estimator_beta)
+        if fused_optimizer and kwargs.get("optimizer", "adam") == "adam":  # same rule, one kernel per step
+            params = list(self.actor.parameters()) + list(self.critic.parameters())
+            self.optimizer = torch.optim.Adam(params, lr=self.learning_rate, fused=True)
+        self.critic_warmup_updates = 0
+        """Updates left that train only the value function (a critic fitted to a policy loaded without one)."""
+
+    def set_policy_std(self, std: float) -> None:
+        """Set the Gaussian policy's std (every action dimension)."""
+        dist: Any = self.actor.distribution
+        if dist is None:
+            raise ValueError("the actor has no output distribution")
+        with torch.no_grad():
+            if hasattr(dist, "std_param"):
+                dist.std_param.fill_(std)
+            else:
+                dist.log_std_param.fill_(float(torch.log(torch.tensor(std))))
+
+    def set_learning_rate(self, lr: float) -> None:
+        """Set the learning rate (the adaptive schedule continues from it)."""
+        self.learning_rate = lr
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+
+    def get_policy(self) -> EstimatorActorModel:
+        """The (uncompiled) actor; ``__init__`` checked it is an :class:`EstimatorActorModel`."""
+        return cast(EstimatorActorModel, super().get_policy())
+
+    def compute_loss(self, batch: Any, adapt_lr: bool = True) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Loss of one mini-batch and its parts (detached); adapts the lr from the KL when ``adapt_lr``."""
+        if self.normalize_advantage_per_mini_batch:
+            with torch.no_grad():
+                batch.advantages = (batch.advantages - batch.advantages.mean()) / (batch.advantages.std() + 1e-8)
+        with torch.amp.autocast(  # type: ignore[attr-defined]
+            device_type=torch.device(self.device).type, enabled=self.use_mixed_precision, dtype=torch.bfloat16
+        ):
+            self.actor(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[0],
+                       stochastic_output=True)
+            estimate = self.actor.last_estimate
+            assert estimate is not None
+            actions_log_prob = self.actor.get_output_log_prob(batch.actions)
+            values = self.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
+            distribution_params = tuple(self.actor.output_distribution_params)
+            entropy = self.actor.output_entropy
+
+            if adapt_lr and self.desired_kl is not None and self.schedule == "adaptive" and not self.critic_warmup_updates:
+                self._adapt_learning_rate(batch.old_distribution_params, distribution_params)
+
+            ratio = torch.exp(actions_log_prob - torch.squeeze(batch.old_actions_log_prob))
+            advantages = torch.squeeze(batch.advantages)
+            surrogate = -advantages * ratio
+            surrogate_clipped = -advantages * torch.clamp(ratio, 1.0 - self.clip_param, 1.0 + self.clip_param)
+            surrogate_loss = torch.max(surrogate, surrogate_clipped).mean()
+
+            if self.use_clipped_value_loss:
+                value_clipped = batch.values + (values - batch.values).clamp(-self.clip_param, self.clip_param)
+                value_loss = torch.max((values - batch.returns).pow(2), (value_clipped - batch.returns).pow(2)).mean()
+            else:
+                value_loss = (batch.returns - values).pow(2).mean()
+
+            policy_loss = surrogate_loss + self.value_loss_coef * value_loss - self.entropy_coef * entropy.mean()
+            reg_loss, terms = self.actor.estimator_loss(batch.observations, estimate)
+            beta = self.estimator_beta
+            loss = beta * reg_loss + (1.0 - beta) * policy_loss  # eq. 4
+            if self.critic_warmup_updates > 0:  # the actor and estimator stay as loaded
+                loss = self.value_loss_coef * value_loss
+
+        stats = {
+            "value": value_loss.detach(),
+            "surrogate": surrogate_loss.detach(),
+            "entropy": entropy.mean().detach(),
+            "estimator": reg_loss.detach(),
+            "estimator_com": terms["com"].detach(),
+            "estimator_feet": terms["feet"].detach(),
+            "estimator_vel": terms["vel"].detach(),
+        }
+        return loss, stats
+
+    def _adapt_learning_rate(self, old_params: tuple[torch.Tensor, ...], new_params: tuple[torch.Tensor, ...]) -> None:
+        """rsl-rl 5.5.1's KL-adaptive learning rate (decided on rank 0, broadcast to the others)."""
+        with torch.inference_mode():
+            kl_mean = torch.mean(self.actor.get_kl_divergence(old_params, new_params))
+            if self.is_multi_gpu:
+                torch.distributed.all_reduce(kl_mean, op=torch.distributed.ReduceOp.SUM)
+                kl_mean /= self.gpu_world_size
+            if self.gpu_global_rank == 0:
+                if kl_mean > self.desired_kl * 2.0:
+                    self.learning_rate = max(1e-5, self.learning_rate / 1.5)
+                elif kl_mean < self.desired_kl / 2.0 and kl_mean > 0.0:
+                    self.learning_rate = min(1e-2, self.learning_rate * 1.5)
+            if self.is_multi_gpu:
+                lr_tensor = torch.tensor(self.learning_rate, device=self.device)
+                torch.distributed.broadcast(lr_tensor, src=0)
+                self.learning_rate = lr_tensor.item()
+            for param_group in self.optimizer.param_groups:
+                param_group["lr"] = self.learning_rate
+
+    def update(self) -> dict[str, float]:
+        """Epochs x mini-batches of β-weighted PPO steps; returns the mean of every loss term."""
+        sums: dict[str, float] = {}
+        generator = self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)
+        for batch in generator:
+            loss, stats = self.compute_loss(batch)
+            self.optimizer.zero_grad()
+            loss.backward()
+            if self.is_multi_gpu:
+                self.reduce_parameters()
+            nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+            nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+            self.optimizer.step()
+            for key, value in zip(stats, torch.stack(list(stats.values())).tolist()):  # one device sync
+                sums[key] = sums.get(key, 0.0) + value
+
+        obs = self.storage.observations.flatten(0, 1)
+        self.actor.update_normalization(obs)
+        self.critic.update_normalization(obs)
+
+        num_updates = self.num_learning_epochs * self.num_mini_batches
+        self.critic_warmup_updates = max(0, self.critic_warmup_updates - 1)
+        self.storage.clear()
+        return {key: value / num_updates for key, value in sums.items()}
