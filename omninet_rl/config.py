@@ -11,10 +11,15 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from omninet_robots import ROBOTS as ROBOT_SPECS
+
 from .estimator import OBS_VARIANTS, estimate_index
 
-TASKS = ("jump", "trot")
-ROBOTS = ("go2", "aliengo")
+TASKS: tuple[str, ...] = ("jump", "trot")
+"""Task names (the same as ``omninet_gym.tasks.TASKS``; kept here so this module imports without MuJoCo, and a test
+checks the two agree)."""
+ROBOTS: tuple[str, ...] = tuple(ROBOT_SPECS)
+"""Robot names: the specs of ``omninet_robots``."""
 LOGGERS = ("tensorboard", "wandb")
 PRESETS = ("paper", "cpu", "omni")
 

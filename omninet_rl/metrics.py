@@ -29,9 +29,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from omninet_robots.spec import JOINT_PARTS, LEGS
 
-JOINT_TYPES: tuple[str, ...] = ("hip", "thigh", "calf")
-LEG_NAMES: tuple[str, ...] = ("FL", "FR", "RL", "RR")
+JOINT_TYPES: tuple[str, ...] = JOINT_PARTS
+LEG_NAMES: tuple[str, ...] = LEGS
 TAKEOFF_PHASE = 1
 """``omninet_gym.jump.Phase.TAKEOFF`` (kept numeric so this module imports without the env)."""
 

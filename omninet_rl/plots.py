@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from omninet_robots.spec import JOINT_PARTS, LEGS
 
 PHASE_NAMES: tuple[str, ...] = ("stance", "take-off", "flight (up)", "flight (down)", "landing")
 """``omninet_gym.jump.Phase`` values 0..4."""
@@ -15,8 +16,7 @@ PHASE_NAMES: tuple[str, ...] = ("stance", "take-off", "flight (up)", "flight (do
 PHASE_COLORS: tuple[str, ...] = ("#b0b0b0", "#f2d24b", "#e0533d", "#c0392b", "#8e5ac8")
 """Fig. 7 band colours (both flight halves red)."""
 
-LEGS: tuple[str, ...] = ("FL", "FR", "RL", "RR")
-JOINTS: tuple[str, ...] = ("hip", "thigh", "calf")
+JOINTS: tuple[str, ...] = JOINT_PARTS
 
 
 def _pyplot() -> Any:

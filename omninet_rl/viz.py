@@ -27,11 +27,11 @@ import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from omninet_robots.spec import JOINT_PARTS, LEGS
 
 from .controller import MODE_NAMES, NET_NAMES, Mode, Net
 
-LEGS: tuple[str, ...] = ("FL", "FR", "RL", "RR")
-JOINTS: tuple[str, ...] = ("hip", "thigh", "calf")
+JOINTS: tuple[str, ...] = JOINT_PARTS
 PHASES: tuple[str, ...] = ("stance", "takeoff", "flight_up", "flight_down", "landing")
 """``omninet_gym.jump.Phase`` 0..4 as state names."""
 PHASE_RGBA: tuple[tuple[int, int, int, int], ...] = (

@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 import torch
 from omninet_robots import FOOT_NAMES, JOINT_NAMES, LEGS
+from omninet_robots.spec import JOINT_PARTS
 
 
 @dataclass
@@ -63,7 +64,7 @@ class ModelIndex:
 
         foot_sensors = [sensor_adr(f"{f}_contact") for f in FOOT_NAMES]
         body_sensors = [sensor_adr("trunk_contact")]
-        for part in ("hip", "thigh", "calf"):
+        for part in JOINT_PARTS:
             body_sensors += [sensor_adr(f"{leg}_{part}_contact") for leg in LEGS]
         base = model.body("base").id
         robot_geoms = np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] != 0], dtype=np.int64)

@@ -42,3 +42,12 @@ def test_round_trip_and_validation():
     cfg.algorithm.estimator_beta = 1.5
     with pytest.raises(ValueError, match="estimator_beta"):
         cfg.validate()
+
+
+def test_task_and_robot_names_are_the_envs():
+    from omninet_robots import ROBOTS as SPECS
+
+    from omninet_gym.tasks import TASKS as ENV_TASKS
+    from omninet_rl.config import ROBOTS, TASKS
+
+    assert TASKS == ENV_TASKS and set(ROBOTS) == set(SPECS)
