@@ -15,103 +15,16 @@ rate, apex, max speed, feet tuck, aerial time, distances, yaw, peak torques, est
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Segment:
-    """One part of a timed command script."""
-
-    label: str
-    """Shown in the status panel and the events log."""
-    duration_s: float
-    """How long this command is held."""
-    vx: float = 0.0
-    """Forward velocity [m/s]."""
-    vy: float = 0.0
-    """Lateral velocity [m/s]."""
-    yaw_rate: float = 0.0
-    """Yaw rate [rad/s]."""
-    height: float = 0.32
-    """Height command [m]; below the jump threshold (0.38) it is the stand/trot command."""
-
-    def array(self) -> np.ndarray:
-        return np.array([self.vx, self.vy, self.yaw_rate, self.height], np.float64)
-
-
-STAND = 0.32
-YAW_270_RATE = round(np.deg2rad(270.0) / 0.8, 2)
-"""Yaw rate [rad/s] that turns 270 deg over ~0.8 s of take-off and flight (far outside the trained +-0.8 rad/s:
-the authors never trained yaw commands, docs/sources.md §S3, so this is always extrapolation)."""
-
-SCRIPTS: dict[str, tuple[Segment, ...]] = {
-    "demo": (
-        Segment("stand", 1.0),
-        Segment("forward jump", 2.0, vx=1.0, height=0.66),
-        Segment("stand", 1.0),
-        Segment("side jump", 2.0, vy=0.5, height=0.55),
-        Segment("stand", 1.0),
-        Segment("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
-        Segment("stand", 1.5),
-    ),
-    "forward": (Segment("stand", 1.0), Segment("forward jump", 3.0, vx=1.0, height=0.66), Segment("stand", 1.0)),
-    "up": (Segment("stand", 1.0), Segment("up jump 0.66", 2.0, height=0.66), Segment("stand", 1.0),
-           Segment("up jump 0.52", 2.0, height=0.52), Segment("stand", 1.0)),
-    "side": (Segment("stand", 1.0), Segment("side jump", 3.0, vy=0.5, height=0.55), Segment("stand", 1.0)),
-    "yaw270": (Segment("stand", 1.0), Segment("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
-               Segment("stand", 2.0)),
-    "walk-jump": (
-        Segment("trot", 2.0, vx=0.5),
-        Segment("walking jump", 1.0, vx=0.5, height=0.60),
-        Segment("trot", 2.0, vx=0.5),
-        Segment("walking jump", 1.0, vx=0.5, height=0.60),
-        Segment("trot", 2.0, vx=0.5),
-        Segment("stand", 1.0),
-    ),
-}
-"""Built-in ``--script`` sequences (stand, forward, side and 270 deg yaw jumps; Fig. 8's walk-jump)."""
-
-
-def load_script(spec: str) -> tuple[Segment, ...]:
-    """A built-in script name or a JSON file with a list of segment dicts ({label, duration_s, vx, ...})."""
-    if spec in SCRIPTS:
-        return SCRIPTS[spec]
-    path = Path(spec)
-    if path.suffix == ".json":
-        try:
-            items = json.loads(path.read_text())
-            return tuple(Segment(**d) for d in items)
-        except (OSError, json.JSONDecodeError, TypeError) as e:
-            raise ValueError(f"cannot read script {spec}: {e}") from e
-    raise ValueError(f"unknown script {spec!r}; built-in: {list(SCRIPTS)}, or a .json file of segments")
-
-
-class CommandSource:
-    """The user command at each control step: fixed, or a timed script."""
-
-    def __init__(self, fixed: np.ndarray | None = None, script: tuple[Segment, ...] = (), dt: float = 0.02):
-        self.fixed = fixed
-        self.script = script
-        self.bounds = np.cumsum([round(s.duration_s / dt) for s in script]) if script else np.zeros(0, int)
-
-    @property
-    def num_steps(self) -> int | None:
-        return int(self.bounds[-1]) if len(self.bounds) else None
-
-    def at(self, k: int) -> tuple[np.ndarray, str]:
-        """(command (4,), label) at step ``k`` (a script holds its last segment after it ends)."""
-        if self.fixed is not None:
-            return self.fixed, "command"
-        i = min(int(np.searchsorted(self.bounds, k, side="right")), len(self.script) - 1)
-        return self.script[i].array(), self.script[i].label
+from omninet_rl.eval_commands import SCRIPTS, STAND, CommandSource, load_script
 
 
 # -- CLI --------------------------------------------------------------------------------------------------------
@@ -275,6 +188,7 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
     from omninet_rl.controller import ControlLoop, DirectLoop
     from omninet_rl.evaluate import CommandChecker, Trace, default_ranges, eval_env_cfg
     from omninet_rl.policy import require_compatible, trained_ranges
+    from omninet_rl.rollout import rollout
 
     env = make_env(args.task, args.robot, num_envs=args.num_envs, seed=args.seed,
                    cfg=eval_env_cfg(args.task, args.robot, args.terrain, randomize=False, motor=args.motor))
@@ -324,36 +238,36 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
               f"({steps * dt:.1f} s) | terrain {args.terrain}" + (" | controller" if args.controller else ""),
               flush=True)
         trace = Trace(args.num_envs, dt)
-        active = np.ones(args.num_envs, bool)
-        terminations = 0
-        label = None
-        t0 = time.time()
-        for k in range(steps):
+        state = {"label": None, "msgs": []}
+
+        def command_at(k: int) -> np.ndarray:
             cmd, lab = source.at(k)
             user = np.tile(cmd, (args.num_envs, 1))
-            new_msgs = checker.check(user, warn=False)
-            for m in new_msgs:
+            state["msgs"] = checker.check(user, warn=False)
+            for m in state["msgs"]:
                 print(f"warning: {m}", file=sys.stderr, flush=True)
-            d = loop.act(user)
-            trace.record(env, d, user, active)
+            if viz is not None and lab != state["label"]:
+                viz.set_step(k)
+                viz.event(f"script: {lab} {np.round(cmd, 2).tolist()}")
+            state["label"] = lab
+            return user
+
+        def before_step(k: int, d: Any, user: np.ndarray) -> None:
             if viz is not None:
-                if lab != label:
-                    viz.set_step(k)
-                    viz.event(f"script: {lab} {np.round(cmd, 2).tolist()}")
-                viz.log_step(k, d, user, new_msgs)
-            label = lab
+                viz.log_step(k, d, user, state["msgs"])
             if video is not None:
                 video.add()
-            _, _, term, trunc, _ = env.step(d.actions)
-            done = (term | trunc).cpu().numpy()
-            if done.any():
-                ids = np.flatnonzero(done)
-                terminations += int(term.sum())
-                loop.reset(ids)
-                if viz is not None:
-                    viz.reset_trails(ids)
-                    viz.event(f"env(s) {ids.tolist()} {'terminated' if term.any() else 'truncated'}: new episode",
-                              level="WARN")
+
+        def on_done(ids: np.ndarray, term: np.ndarray) -> None:
+            if viz is not None:
+                viz.reset_trails(ids)
+                viz.event(f"env(s) {ids.tolist()} {'terminated' if term.any() else 'truncated'}: new episode",
+                          level="WARN")
+
+        t0 = time.time()
+        result = rollout(env, loop, command_at, steps, trace, keep_going=True, before_step=before_step,
+                         on_done=on_done)
+        terminations = result.num_terminations
         wall = time.time() - t0
         print(f"[play] ran {steps} steps in {wall:.1f} s ({steps / max(wall, 1e-9):.0f} steps/s)")
         print_metrics(trace, env, terminations, args.controller, agent)

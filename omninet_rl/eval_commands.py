@@ -1,5 +1,5 @@
-"""Evaluation commands: the named command sets, parsing ``--commands``, and the check that warns when a command
-leaves the ranges a policy was trained on (extrapolation)."""
+"""Commands for evaluation and play: the evaluation's named command sets and ``--commands`` parsing, play's timed
+scripts (``--script``), and the check that warns when a command leaves the ranges a policy was trained on."""
 
 from __future__ import annotations
 
@@ -109,3 +109,92 @@ def parse_commands(spec: str | None) -> list[EvalCommand]:
     if unknown:
         raise ValueError(f"unknown commands {unknown}; valid: {list(by_name)} or a .json file")
     return [by_name[n] for n in names]
+
+
+# -- timed scripts (play.py --script) ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class Segment:
+    """One part of a timed command script."""
+
+    label: str
+    """Shown in the status panel and the events log."""
+    duration_s: float
+    """How long this command is held."""
+    vx: float = 0.0
+    """Forward velocity [m/s]."""
+    vy: float = 0.0
+    """Lateral velocity [m/s]."""
+    yaw_rate: float = 0.0
+    """Yaw rate [rad/s]."""
+    height: float = 0.32
+    """Height command [m]; below the jump threshold (0.38) it is the stand/trot command."""
+
+    def array(self) -> np.ndarray:
+        return np.array([self.vx, self.vy, self.yaw_rate, self.height], np.float64)
+
+
+STAND = 0.32
+YAW_270_RATE = round(np.deg2rad(270.0) / 0.8, 2)
+"""Yaw rate [rad/s] that turns 270 deg over ~0.8 s of take-off and flight (far outside the trained +-0.8 rad/s:
+the authors never trained yaw commands, docs/sources.md §S3, so this is always extrapolation)."""
+
+SCRIPTS: dict[str, tuple[Segment, ...]] = {
+    "demo": (
+        Segment("stand", 1.0),
+        Segment("forward jump", 2.0, vx=1.0, height=0.66),
+        Segment("stand", 1.0),
+        Segment("side jump", 2.0, vy=0.5, height=0.55),
+        Segment("stand", 1.0),
+        Segment("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
+        Segment("stand", 1.5),
+    ),
+    "forward": (Segment("stand", 1.0), Segment("forward jump", 3.0, vx=1.0, height=0.66), Segment("stand", 1.0)),
+    "up": (Segment("stand", 1.0), Segment("up jump 0.66", 2.0, height=0.66), Segment("stand", 1.0),
+           Segment("up jump 0.52", 2.0, height=0.52), Segment("stand", 1.0)),
+    "side": (Segment("stand", 1.0), Segment("side jump", 3.0, vy=0.5, height=0.55), Segment("stand", 1.0)),
+    "yaw270": (Segment("stand", 1.0), Segment("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
+               Segment("stand", 2.0)),
+    "walk-jump": (
+        Segment("trot", 2.0, vx=0.5),
+        Segment("walking jump", 1.0, vx=0.5, height=0.60),
+        Segment("trot", 2.0, vx=0.5),
+        Segment("walking jump", 1.0, vx=0.5, height=0.60),
+        Segment("trot", 2.0, vx=0.5),
+        Segment("stand", 1.0),
+    ),
+}
+"""Built-in ``--script`` sequences (stand, forward, side and 270 deg yaw jumps; Fig. 8's walk-jump)."""
+
+
+def load_script(spec: str) -> tuple[Segment, ...]:
+    """A built-in script name or a JSON file with a list of segment dicts ({label, duration_s, vx, ...})."""
+    if spec in SCRIPTS:
+        return SCRIPTS[spec]
+    path = Path(spec)
+    if path.suffix == ".json":
+        try:
+            items = json.loads(path.read_text())
+            return tuple(Segment(**d) for d in items)
+        except (OSError, json.JSONDecodeError, TypeError) as e:
+            raise ValueError(f"cannot read script {spec}: {e}") from e
+    raise ValueError(f"unknown script {spec!r}; built-in: {list(SCRIPTS)}, or a .json file of segments")
+
+
+class CommandSource:
+    """The user command at each control step: fixed, or a timed script."""
+
+    def __init__(self, fixed: np.ndarray | None = None, script: tuple[Segment, ...] = (), dt: float = 0.02):
+        self.fixed = fixed
+        self.script = script
+        self.bounds = np.cumsum([round(s.duration_s / dt) for s in script]) if script else np.zeros(0, int)
+
+    @property
+    def num_steps(self) -> int | None:
+        return int(self.bounds[-1]) if len(self.bounds) else None
+
+    def at(self, k: int) -> tuple[np.ndarray, str]:
+        """(command (4,), label) at step ``k`` (a script holds its last segment after it ends)."""
+        if self.fixed is not None:
+            return self.fixed, "command"
+        i = min(int(np.searchsorted(self.bounds, k, side="right")), len(self.script) - 1)
+        return self.script[i].array(), self.script[i].label

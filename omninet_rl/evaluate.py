@@ -51,6 +51,7 @@ from .metrics import (
 )
 from .policy import Agent, PolicyError, load_agent, require_compatible, trained_ranges
 from .report import fmt_summary, markdown_report
+from .rollout import rollout
 from .trace import Trace
 
 TRAINING_SEEDS_HINT = "train.py seeds rank r with seed + r (default seed 1)"
@@ -135,18 +136,9 @@ def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: 
         if checker is not None:
             checker.check(user)
         trace = Trace(cfg.trials, dt)
-        active = np.ones(cfg.trials, bool)
-        terminated = np.zeros(cfg.trials, bool)
-        for k in range(steps):
-            cmd = np.tile(stand, (cfg.trials, 1)) if k < settle else user
-            d = loop.act(cmd)
-            trace.record(env, d, cmd, active)
-            _, _, term, trunc, _ = env.step(d.actions)
-            done = (term | trunc).cpu().numpy()
-            terminated |= term.cpu().numpy() & active
-            active &= ~done
-            if not active.any():
-                break
+        settled = np.tile(stand, (cfg.trials, 1))
+        result = rollout(env, loop, lambda k: settled if k < settle else user, steps, trace)
+        terminated = result.terminated
         bl, ll, lim = env.robot.body_length, leg_length(env.model), torque_limits(env.model)
         results = []
         for i in range(cfg.trials):

@@ -187,3 +187,36 @@ def test_rerun_spawn_without_a_display_fails_fast(monkeypatch):
     with pytest.raises(ValueError, match="no display"):
         play.parse_rerun(["spawn"])
     assert play.parse_rerun(["serve"]) == ("serve", None)
+
+
+def test_play_and_evaluate_share_one_rollout_and_record_the_same_trace(tmp_path, monkeypatch):
+    """play.py with a script "stand 0.6 s, then jump 0.5 m for 1 s" and the evaluation of that command (1 trial,
+    no randomisation, the same seed) run the same loop and record identical traces."""
+    import json
+
+    import omninet_rl.evaluate as ev_mod
+    import omninet_rl.rollout as ro
+
+    traces = []
+    real = ro.rollout
+
+    def spy(env, loop, command_at, steps, trace, **kw):
+        out = real(env, loop, command_at, steps, trace, **kw)
+        traces.append(trace.arrays)
+        return out
+
+    monkeypatch.setattr(ro, "rollout", spy)
+    monkeypatch.setattr(ev_mod, "rollout", spy)
+    script = tmp_path / "s.json"
+    script.write_text(json.dumps([{"label": "stand", "duration_s": 0.6},
+                                  {"label": "jump", "duration_s": 1.0, "height": 0.5}]))
+    assert play.main(["--agent", "random", "--script", str(script), "--seed", "10000", "--steps", "80"]) == 0
+    cfg = ev_mod.EvalCfg(trials=1, duration_s=1.0, settle_s=0.6, seed=10000, randomize=False, plots=False)
+    from omninet_rl.policy import load_agent
+
+    agent = load_agent("random", seed=10000)  # what play.py builds for --agent random --seed 10000
+    ev_mod.evaluate(agent, "jump", "go2", [ev_mod.EvalCommand("j", height=0.5)], cfg, None)
+    assert len(traces) == 2
+    a, b = traces
+    for k in ("base_height", "q", "tau", "command", "user_command", "phase"):
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
