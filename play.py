@@ -228,7 +228,7 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
             if viz.url:
                 print(f"[play] rerun web viewer: {viz.url}", flush=True)
         if args.video:
-            from omninet_rl.viz import VideoError, VideoRecorder
+            from omninet_rl.video import VideoError, VideoRecorder
 
             try:
                 video = VideoRecorder(env, args.video)

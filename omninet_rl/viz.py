@@ -26,12 +26,10 @@ from urllib.parse import quote
 import mujoco
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
-from omninet_robots.spec import JOINT_PARTS, LEGS
+from omninet_robots.spec import LEGS
 
-from .controller import MODE_NAMES, NET_NAMES, Mode, Net
+from .viz_layout import CONTROLLER_STATES, JOINTS, blueprint, controller_state, status_text
 
-JOINTS: tuple[str, ...] = JOINT_PARTS
 PHASES: tuple[str, ...] = ("stance", "takeoff", "flight_up", "flight_down", "landing")
 """``omninet_gym.jump.Phase`` 0..4 as state names."""
 PHASE_RGBA: tuple[tuple[int, int, int, int], ...] = (
@@ -41,7 +39,6 @@ PHASE_RGBA: tuple[tuple[int, int, int, int], ...] = (
     (180, 50, 40, 255),
     (140, 90, 200, 255),  # landing: purple
 )
-CONTROLLER_STATES: tuple[str, ...] = ("stand/trot", "stand/jump-policy", "jump", "landing", "direct")
 CONTROLLER_RGBA: tuple[tuple[int, int, int, int], ...] = (
     (80, 170, 90, 255), (120, 170, 200, 255), (220, 80, 60, 255), (140, 90, 200, 255), (150, 150, 150, 255))
 BODY_RGBA = (190, 190, 200, 255)
@@ -95,46 +92,6 @@ def geom_archetype(model: mujoco.MjModel, g: int) -> Any | None:
         start = pos - mat.reshape(3, 3) @ np.array([0.0, 0.0, size[1]])  # rerun capsules start at their origin
         return rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=[start], quaternions=[q])
     return None
-
-
-def blueprint(controller: bool = True) -> rrb.Blueprint:
-    """The viewer layout: 3D robot and phase timeline left; height, feet, velocity, joints right; text below."""
-    height = rrb.TimeSeriesView(name="base height: real vs estimated (Fig. 3/5)", origin="plots/height",
-                                axis_y=rrb.ScalarAxis(range=(0.0, 0.9)),
-                                plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop))
-    feet = rrb.TimeSeriesView(name="foot heights", origin="plots/feet")
-    vel = rrb.TimeSeriesView(name="body velocity", origin="plots/velocity")
-    angles = rrb.Grid(*[rrb.TimeSeriesView(name=f"{leg} angles", origin=f"plots/angles/{leg}") for leg in LEGS],
-                      grid_columns=2, name="joint angles")
-    torques = rrb.Grid(*[rrb.TimeSeriesView(name=f"{leg} torques", origin=f"plots/torques/{leg}") for leg in LEGS],
-                       grid_columns=2, name="joint torques")
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial3DView(
-                    name="robot", origin="world", line_grid=rrb.LineGrid3D(visible=True, spacing=0.25),
-                    eye_controls=rrb.EyeControls3D(position=[1.1, -1.5, 0.75], look_target=[0.0, 0.0, 0.3],
-                                                   tracking_entity="/world/env0/base"),
-                ),
-                rrb.StateTimelineView(name="phase / controller", origin="timeline"),
-                rrb.Horizontal(
-                    rrb.TextDocumentView(name="command & controller", origin="status"),
-                    rrb.TextLogView(name="events", origin="events"),
-                ),
-                row_shares=[5, 1.6, 2],
-            ),
-            rrb.Vertical(
-                height,
-                rrb.Tabs(feet, vel, name="estimates"),
-                rrb.Tabs(angles, torques, name="joints (Fig. 7)"),
-                row_shares=[3, 2, 4],
-            ),
-            column_shares=[3, 2],
-        ),
-        rrb.TimePanel(timeline="sim_time", state="collapsed"),
-        rrb.BlueprintPanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-    )
 
 
 class RerunLogger:
@@ -386,119 +343,3 @@ class RerunLogger:
         self.rec.flush()
         if self.mode != "serve":
             self.rec.disconnect()
-
-
-def controller_state(decision: Any, i: int) -> str:
-    """State-timeline name of robot ``i``'s controller state."""
-    if decision.mode is None:
-        return "direct"
-    mode, net = Mode(int(decision.mode[i])), Net(int(decision.net[i]))
-    if mode == Mode.STAND:
-        return "stand/trot" if net == Net.TROT else "stand/jump-policy"
-    return MODE_NAMES[mode]
-
-
-def status_text(user: np.ndarray, cmd: np.ndarray, ctrl: str, decision: Any, i: int) -> str:
-    """Markdown shown in the status panel."""
-    lines = [
-        "| | v_x | v_y | yaw rate | height |",
-        "|---|---|---|---|---|",
-        f"| user | {user[0]:.2f} | {user[1]:.2f} | {user[2]:.2f} | {user[3]:.2f} |",
-        f"| policy sees | {cmd[0]:.2f} | {cmd[1]:.2f} | {cmd[2]:.2f} | {cmd[3]:.2f} |",
-        "",
-        f"**controller:** {ctrl}",
-    ]
-    if decision.net is not None:
-        lines += ["", f"**policy running:** {NET_NAMES[Net(int(decision.net[i]))]}"]
-    return "\n".join(lines)
-
-
-# -- MuJoCo offscreen video ---------------------------------------------------------------------------------
-class VideoError(RuntimeError):
-    """Video cannot be written here (no offscreen GL, or no encoder installed)."""
-
-
-class VideoRecorder:
-    """Offscreen MuJoCo frames of one env (tracking camera) to ``.mp4`` (imageio + imageio-ffmpeg, the ``video``
-    extra) or ``.gif`` (Pillow). ``MUJOCO_GL`` (``egl`` or ``osmesa``) must be set before mujoco is first imported;
-    ``play.py --video`` does that. Software GL renders about 10 frames/s at 640x480 on two CPU cores."""
-
-    def __init__(self, env: Any, path: str, width: int = 640, height: int = 480, env_index: int = 0,
-                 fps: float | None = None):
-        import os
-
-        self.path = Path(path)
-        suffix = self.path.suffix.lower()
-        if suffix not in (".mp4", ".gif"):
-            raise VideoError(f"--video writes .mp4 or .gif, got {self.path.name}")
-        self.fps = fps or 1.0 / env.step_dt
-        self._writer: Any = None
-        self._gif: list[Any] = []
-        if suffix == ".mp4":
-            try:
-                import imageio.v2 as iio
-                import imageio_ffmpeg  # noqa: F401  (the ffmpeg binary imageio uses)
-            except ImportError as e:
-                raise VideoError(f"mp4 needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg, or "
-                                 f"the omninet 'video' extra); or write a .gif instead ({e})") from None
-            self._iio = iio
-        else:
-            try:
-                import PIL.Image  # noqa: F401
-            except ImportError:
-                raise VideoError("gif needs Pillow (pip install pillow)") from None
-        self.env = env
-        self.env_index = env_index
-        model = env.model
-        model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
-        model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
-        gl = os.environ.get("MUJOCO_GL", "(unset: glfw, needs a display)")
-        try:
-            self.renderer = mujoco.Renderer(model, height=height, width=width)
-        except Exception as e:  # mujoco raises FatalError / RuntimeError depending on the GL backend
-            raise VideoError(
-                f"MuJoCo offscreen rendering is unavailable with MUJOCO_GL={gl}: {type(e).__name__}: {e}. It needs "
-                "EGL (apt: libegl1 libegl-mesa0 libgl1-mesa-dri; MUJOCO_GL=egl) or OSMesa (apt: libosmesa6; "
-                "MUJOCO_GL=osmesa)"
-            ) from None
-        self.data = mujoco.MjData(model)
-        self.opt = mujoco.MjvOption()
-        self.opt.geomgroup[:] = 1  # the robot's geoms are in group 3, hidden by default
-        self.cam = mujoco.MjvCamera()
-        self.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self.cam.trackbodyid = model.body("base").id
-        self.cam.distance, self.cam.elevation, self.cam.azimuth = 1.8, -15.0, 120.0
-        self.frames = 0
-
-    def add(self) -> None:
-        """Render the env's current state."""
-        s, i, d = self.env.state, self.env_index, self.data
-        d.qpos[:3] = s.base_pos[i].cpu().numpy()
-        d.qpos[3:7] = s.base_quat[i].cpu().numpy()
-        d.qpos[7:] = s.joint_pos[i].cpu().numpy()
-        mujoco.mj_forward(self.env.model, d)
-        self.renderer.update_scene(d, camera=self.cam, scene_option=self.opt)
-        frame = self.renderer.render()
-        if self.path.suffix.lower() == ".mp4":
-            if self._writer is None:
-                self.path.parent.mkdir(parents=True, exist_ok=True)
-                self._writer = self._iio.get_writer(str(self.path), fps=self.fps, codec="libx264", quality=7,
-                                                    macro_block_size=8)
-            self._writer.append_data(frame)
-        else:
-            from PIL import Image
-
-            if self.frames % 2 == 0:  # 25 fps gif
-                self._gif.append(Image.fromarray(frame).resize((frame.shape[1] // 2, frame.shape[0] // 2)))
-        self.frames += 1
-
-    def close(self) -> Path:
-        """Finish the file; returns its path."""
-        if self._writer is not None:
-            self._writer.close()
-        elif self._gif:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._gif[0].save(self.path, save_all=True, append_images=self._gif[1:], duration=int(2000 / self.fps),
-                              loop=0)
-        self.renderer.close()
-        return self.path
