@@ -38,6 +38,13 @@ setup(
         "onnxruntime>=1.20",  # play.py runs exported / shipped ONNX policies
         "matplotlib>=3.8",  # evaluation plots
     ],
+    entry_points={
+        "console_scripts": [
+            "omninet-train = omninet_rl.train_cli:cli",
+            "omninet-play = omninet_rl.play_cli:main",
+            "omninet-eval = omninet_rl.evaluate:main",
+        ],
+    },
     extras_require={
         "test": ["pytest>=8", "ruff>=0.6", "pyright[nodejs]==1.1.390"],
         "video": ["imageio>=2.31", "imageio-ffmpeg>=0.5"],

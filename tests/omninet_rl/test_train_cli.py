@@ -157,3 +157,12 @@ def test_task_accepts_a_registered_id_and_help_lists_every_reward_preset(train):
         train.resolve_cfg(train.build_parser().parse_args(["--task", "OmniJump-Go2-v0", "--robot", "aliengo"]))
     text = train.build_parser().format_help()
     assert all(name in text for name in REWARD_PRESETS) and "--terrain" in text
+
+
+def test_console_scripts_are_installed_and_resolve():
+    from importlib.metadata import entry_points
+
+    eps = {e.name: e for e in entry_points(group="console_scripts") if e.name.startswith("omninet-")}
+    assert set(eps) == {"omninet-train", "omninet-play", "omninet-eval"}
+    for e in eps.values():
+        assert callable(e.load())

@@ -1,0 +1,362 @@
+"""Train an OmniNet jump (or trot) policy with its height estimator: a thin CLI over :mod:`omninet_rl`.
+
+    python train.py --task jump --robot go2                        # preset "cpu" on CPU, "paper" on CUDA
+    python train.py --task jump --num-envs 64 --max-iterations 3   # smoke run
+    python train.py --task jump --resume latest                    # continue the newest jump-go2 run
+    torchrun --nproc_per_node=4 train.py --task jump --device cuda # multi-GPU (rsl-rl's own NCCL support)
+    torchrun --nproc_per_node=2 train.py --task jump --device cpu  # the same all-reduce path on CPU processes (gloo)
+
+Each run writes ``logs/<task>-<robot>/<timestamp>_<name>/``: ``config.yaml`` (the resolved configuration),
+TensorBoard events, ``model_<it>.pt`` checkpoints (atomic) and ``exported/policy.{onnx,pt,json}`` after each save.
+"""
+
+from __future__ import annotations
+
+import os
+
+# Idle torch threads sleep instead of spinning: on a shared 2-core machine spinning threads steal the cores from
+# MuJoCo's threads and from other processes (docs/learner.md, "Torch threads"). Set it yourself to override.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import argparse
+import dataclasses
+import datetime
+import importlib.util
+import random
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+from omninet_robots import MOTORS
+
+from omninet_gym.tasks import REWARD_PRESETS
+from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint, to_plain
+from omninet_rl.config import LOGGERS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
+from omninet_rl.estimator import OBS_VARIANTS
+
+DEFAULT_LOG_ROOT = Path("logs")
+
+EnvFactory = Callable[..., Any]
+"""``factory(task=, robot=, num_envs=, device=, seed=) -> env`` with the omninet_gym env contract."""
+
+
+@dataclasses.dataclass(frozen=True)
+class DistInfo:
+    """Where this process sits in a torchrun job (world_size 1 when not distributed)."""
+
+    device: str
+    """Torch device of this rank (``cuda:<LOCAL_RANK>`` under torchrun)."""
+    seed: int
+    """Seed of this rank: base seed + global rank, so ranks explore differently."""
+    rank: int
+    """Global rank; only rank 0 writes logs and checkpoints."""
+    local_rank: int
+    """Rank on this node (selects the GPU)."""
+    world_size: int
+    """Number of processes."""
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The CLI; every flag documented (``python train.py --help``)."""
+    p = argparse.ArgumentParser(
+        description="Train an OmniNet policy (PPO + concurrent height estimator, paper eq. 4) on rsl-rl.",
+        epilog="Logs: logs/<task>-<robot>/<timestamp>_<name>/ (config.yaml, TensorBoard, model_<it>.pt, exported/). "
+        "Multi-GPU: torchrun --nproc_per_node=G train.py ... --device cuda (one env per rank, seed+rank).",
+    )
+    p.add_argument("--task", default="jump", metavar="TASK|ID",
+                   help="jump (paper) or trot (the gait-switch partner), or a registered id such as OmniJump-Go2-v0 "
+                        "(then it also sets --robot)")
+    p.add_argument("--robot", choices=ROBOTS, default=None, help="robot model (default go2)")
+    p.add_argument("--num-envs", type=_positive_int, default=None, metavar="N",
+                   help="parallel envs per process (default: from the preset, paper 4096, cpu 1024)")
+    p.add_argument("--max-iterations", type=_non_negative_int, default=None, metavar="K",
+                   help="PPO iterations to run in this invocation; with --resume, iterations added after the "
+                   "checkpoint (default: from the preset, paper 5000, cpu 1500)")
+    p.add_argument("--device", default=None,
+                   help="cpu | cuda | cuda:<i> for env and learner (default: cuda if available, else cpu); "
+                   "under torchrun it must be cuda and becomes cuda:<LOCAL_RANK>")
+    p.add_argument("--seed", type=int, default=None, metavar="S", help="base seed (default 1); rank r uses S+r")
+    p.add_argument("--resume", default=None, metavar="PATH|latest",
+                   help="continue from a checkpoint file, a run folder (its last checkpoint) or 'latest' (the newest "
+                   "checkpoint of this task-robot); restores weights, optimizer, normalisers, learning rate and "
+                   "continues at the next iteration, in a new run folder")
+    p.add_argument("--save-interval", type=_positive_int, default=None, metavar="K",
+                   help="checkpoint (and export) every K iterations (default: from the preset, 50; omni 25)")
+    p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME>")
+    p.add_argument("--logger", choices=LOGGERS, default="tensorboard",
+                   help="tensorboard (default) or wandb (needs `pip install wandb`; project from WANDB_PROJECT, "
+                   "default 'omninet')")
+    p.add_argument("--preset", choices=PRESETS, default=None,
+                   help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/learner.md), "
+                   "bf16 update (default: cpu on a CPU device, paper on CUDA)")
+    p.add_argument("--rewards", default=None, choices=list(REWARD_PRESETS), metavar="PRESET",
+                   help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks; default: paper for "
+                        "jump, trot for trot; the shipped jump policies use flight_authors)")
+    p.add_argument("--terrain", choices=["flat", "rough"], default=None,
+                   help="ground to train on: flat (default) or rough (height field)")
+    p.add_argument("--backend", choices=["cpu", "warp"], default=None,
+                   help="simulation backend: cpu (MuJoCo batch, default) or warp (MuJoCo Warp, for --device cuda)")
+    p.add_argument("--estimator-xy", choices=["spawn", "window"], default=None,
+                   help="frame of the estimator's base x, y target: spawn (displacement from the spawn point, default) "
+                        "or window (displacement over the 20-frame history, heading frame); docs/env.md")
+    p.add_argument("--terminations", choices=["paper", "authors"], default=None,
+                   help="contact terminations: paper (trunk, hip, thigh, calf; default) or authors (calf contacts only "
+                        "penalised, as in the authors' release)")
+    p.add_argument("--commands", choices=["full", "in_place", "omni"], default=None,
+                   help="command stage: full (default ranges), in_place (heights only) or omni (wide ranges for long, "
+                        "side and turning jumps, with a command curriculum and an annealed take-off assist)")
+    p.add_argument("--motor", choices=list(MOTORS), default=None,
+                   help="motor model: dcmotor (torque falls linearly with joint speed, Unitree's limits; default) or "
+                        "ideal (full torque at any speed); recorded in checkpoints and exports")
+    p.add_argument("--allow-motor-change", action="store_true",
+                   help="with --resume: accept a checkpoint trained under another motor model (fine-tuning it onto "
+                        "this one); without it such a resume is refused")
+    p.add_argument("--warm-start", choices=["none", "demos"], default="none",
+                   help="demos: clone scripted hops into actor, estimator and critic before PPO (omninet_rl.warmstart; "
+                        "ignored with --resume)")
+    p.add_argument("--init-policy", default=None, metavar="X.onnx|shipped",
+                   help="start from an exported policy's actor and estimator (a critic warm-up first); 'shipped' = the "
+                        "robot's shipped policy of the task (preset omni does this; ignored with --resume)")
+    p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
+                   help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
+    return p
+
+
+def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | None = None) -> DistInfo:
+    """Per-rank device and seed from torchrun's WORLD_SIZE / RANK / LOCAL_RANK (rsl-rl reads the same vars).
+
+    On CUDA rsl-rl requires ``device == f"cuda:{LOCAL_RANK}"`` (NCCL); on the CPU every rank uses ``cpu`` and the
+    gradients are all-reduced over gloo (``OmniNetRunner``), the same code path otherwise.
+    """
+    env = os.environ if environ is None else environ
+    world_size = int(env.get("WORLD_SIZE", "1"))
+    if world_size <= 1:
+        return DistInfo(device=device, seed=seed, rank=0, local_rank=0, world_size=1)
+    rank, local_rank = int(env.get("RANK", "0")), int(env.get("LOCAL_RANK", "0"))
+    if not (device.startswith("cuda") or device == "cpu"):
+        raise SystemExit(f"error: torchrun with WORLD_SIZE={world_size} needs --device cuda or cpu, got {device}")
+    if not 0 <= local_rank < world_size or not 0 <= rank < world_size:
+        raise SystemExit(f"error: bad torchrun ranks RANK={rank} LOCAL_RANK={local_rank} WORLD_SIZE={world_size}")
+    rank_device = "cpu" if device == "cpu" else f"cuda:{local_rank}"
+    return DistInfo(device=rank_device, seed=seed + rank, rank=rank, local_rank=local_rank, world_size=world_size)
+
+
+def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
+                 backend: str | None = None, estimator_xy: str | None = None, terminations: str | None = None,
+                 commands: str | None = None, motor: str | None = None, terrain: str | None = None) -> Any:
+    """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``."""
+    import gymnasium as gym
+
+    import omninet_gym
+
+    return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
+                    backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands,
+                    motor=motor, terrain=terrain)
+
+
+def start_from_policy(runner: Any, cfg: TrainCfg) -> dict:
+    """Load ``cfg.init_policy`` (an ONNX export, or ``shipped``) into the runner; schedule the critic warm-up."""
+    from omninet_rl.init_policy import init_from_onnx
+    from omninet_rl.policy import PolicyError, find_shipped
+
+    spec = cfg.init_policy
+    path = find_shipped(cfg.robot, cfg.task) if spec == "shipped" else Path(str(spec))
+    if path is None:
+        raise SystemExit(f"error: --init-policy shipped: no shipped {cfg.task} policy for {cfg.robot}")
+    try:
+        summary = init_from_onnx(runner, path, cfg.init_policy_std, cfg.init_policy_learning_rate)
+    except PolicyError as e:
+        raise SystemExit(f"error: {e}") from None
+    runner.alg.critic_warmup_updates = cfg.critic_warmup_iterations
+    summary["critic_warmup_iterations"] = cfg.critic_warmup_iterations
+    print(f"[omninet] started from {path} (actor + estimator; max |diff| vs ONNX {summary['max_abs_error']:.1e}); "
+          f"{cfg.critic_warmup_iterations} critic warm-up iterations", flush=True)
+    return summary
+
+
+def seed_everything(seed: int) -> None:
+    """Seed python, numpy and torch (the env gets its own ``seed`` argument)."""
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    torch.manual_seed(seed)
+
+
+def experiment_dir(log_root: str | os.PathLike, task: str, robot: str) -> Path:
+    """``<log_root>/<task>-<robot>``."""
+    return Path(log_root) / f"{task}-{robot}"
+
+
+def new_run_dir(log_root: str | os.PathLike, task: str, robot: str, run_name: str,
+                now: datetime.datetime | None = None) -> Path:
+    """A fresh ``<log_root>/<task>-<robot>/<YYYY-mm-dd_HH-MM-SS>_<name>`` (suffixed if it exists)."""
+    stamp = (now or datetime.datetime.now()).strftime("%Y-%m-%d_%H-%M-%S")
+    base = experiment_dir(log_root, task, robot) / (f"{stamp}_{run_name}" if run_name else stamp)
+    path, n = base, 1
+    while path.exists():
+        path, n = base.with_name(f"{base.name}-{n}"), n + 1
+    path.mkdir(parents=True)
+    return path
+
+
+def resolve_task(args: argparse.Namespace) -> None:
+    """``--task`` as a task name or a registered id (which also names the robot); fills in ``args.robot``."""
+    if args.task in TASKS:
+        args.robot = args.robot or "go2"
+        return
+    from omninet_gym.registry import TASK_IDS
+
+    if args.task not in TASK_IDS:
+        raise SystemExit(f"error: --task {args.task!r}: not a task ({', '.join(TASKS)}) or a registered id "
+                         f"({', '.join(sorted(TASK_IDS))})")
+    task, robot, play = TASK_IDS[args.task]
+    if play:
+        raise SystemExit(f"error: --task {args.task}: a -Play variant is for play.py / evaluate, not training")
+    if args.robot not in (None, robot):
+        raise SystemExit(f"error: --task {args.task} is a {robot} task, but --robot {args.robot} was given")
+    args.task, args.robot = task, robot
+
+
+def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
+    """TrainCfg from the preset and the flags given."""
+    resolve_task(args)
+    device = args.device or ("cuda" if torch.cuda.is_available() else "cpu")
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise SystemExit(f"error: --device {device}: CUDA is not available here (torch {torch.__version__}); "
+                         "use --device cpu")
+    preset = args.preset or ("cpu" if device == "cpu" else "paper")
+    cfg = make_train_cfg(
+        preset,
+        task=args.task,
+        robot=args.robot,
+        num_envs=args.num_envs,
+        max_iterations=args.max_iterations,
+        device=device,
+        seed=args.seed,
+        run_name=args.run_name,
+        logger=args.logger,
+        obs_variant=args.obs_variant,
+        init_policy=args.init_policy,
+        save_interval=args.save_interval,
+        wandb_project=os.environ.get("WANDB_PROJECT"),
+    )
+    return cfg
+
+
+def write_config(path: Path, cfg: TrainCfg, runner: Any, env: Any, resume: Path | None, dist: DistInfo,
+                 argv: list[str]) -> None:
+    """``config.yaml``: everything resolved (train cfg, rsl-rl dict after obs-group resolution, env cfg)."""
+    doc = {
+        "command": ["train.py", *argv],
+        "train": cfg.to_dict(),
+        "rsl_rl": to_plain(runner.cfg),
+        "env": to_plain(getattr(env, "cfg", None)),
+        "resumed_from": str(resume) if resume else None,
+        "start_iteration": runner.current_learning_iteration,
+        "distributed": dataclasses.asdict(dist),
+        "versions": runner.metadata["versions"],
+    }
+    text = yaml.safe_dump(doc, sort_keys=False)
+    atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT_LOG_ROOT,
+         env_factory: EnvFactory | None = None) -> Path | None:
+    """Run training; returns the run folder (None on ranks other than 0). ``env_factory`` is for tests."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    cfg = resolve_cfg(args)
+    dist = resolve_distributed(cfg.device, cfg.seed)
+    cfg.device, cfg.seed = dist.device, dist.seed
+    if cfg.logger == "wandb" and importlib.util.find_spec("wandb") is None:
+        raise SystemExit("error: --logger wandb needs the wandb package (pip install wandb)")
+    if cfg.torch_threads:
+        torch.set_num_threads(cfg.torch_threads)
+
+    resume: Path | None = None
+    if args.resume:
+        try:
+            resume = resolve_checkpoint(args.resume, experiment_dir(log_root, cfg.task, cfg.robot))
+        except CheckpointError as e:
+            raise SystemExit(f"error: --resume {args.resume}: {e}") from None
+        remove_stale_temp_files(resume.parent)  # what a killed save left behind
+    from omninet_rl.adapter import OmniNetRunner  # imports rsl_rl; after argument errors are reported
+
+    seed_everything(cfg.seed)
+    factory = env_factory or make_gym_env
+    env_kwargs = dict(cfg.env_overrides)  # the preset's env options, then the flags given
+    env_kwargs.update({k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands",
+                                                      "motor", "terrain") if getattr(args, k) is not None})
+    env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed, **env_kwargs)
+    try:
+        run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
+        runner = OmniNetRunner(env, cfg, log_dir=run_dir, device=cfg.device)
+        if resume is not None:
+            try:
+                runner.load(str(resume), allow_motor_change=args.allow_motor_change)
+            except CheckpointError as e:
+                raise SystemExit(f"error: cannot resume: {e}") from None
+        unwrapped = getattr(env, "unwrapped", env)
+        if resume is not None and hasattr(unwrapped, "set_training_step"):  # schedules continue where they stopped
+            unwrapped.set_training_step(runner.current_learning_iteration * cfg.num_steps_per_env)
+        init = None
+        if cfg.init_policy and resume is None:
+            init = start_from_policy(runner, cfg)
+        warm = None
+        if args.warm_start == "demos" and resume is None:
+            from omninet_rl.warmstart import warm_start
+
+            warm = warm_start(runner)
+        start = runner.current_learning_iteration
+        if run_dir is not None:
+            if init is not None:
+                text = yaml.safe_dump(init, sort_keys=False)
+                atomic_write(run_dir / "init_policy.yaml", lambda f: f.write(text.encode()))
+            if warm is not None:  # the cloned policy itself, resumable with --resume <run>/model_warmstart.pt
+                text = yaml.safe_dump(to_plain(warm), sort_keys=False)
+                atomic_write(run_dir / "warm_start.yaml", lambda f: f.write(text.encode()))
+                runner.save(str(run_dir / "model_warmstart.pt"))
+            write_config(run_dir / "config.yaml", cfg, runner, env, resume, dist, argv)
+            print(
+                f"[omninet] {cfg.task}-{cfg.robot} | preset {cfg.preset} | obs variant {cfg.obs_variant} | "
+                f"{cfg.num_envs} envs x {dist.world_size} rank(s) | device {cfg.device} | "
+                f"iterations {start}..{start + cfg.max_iterations - 1}"
+                + (f" | resumed from {resume}" if resume else "")
+                + f"\n[omninet] logging to {run_dir}",
+                flush=True,
+            )
+        runner.learn(cfg.max_iterations, init_at_random_ep_len=cfg.init_at_random_ep_len)
+        if run_dir is not None and cfg.max_iterations > 0:
+            last = runner.current_learning_iteration
+            print(f"[omninet] saved {run_dir / f'model_{last}.pt'}; exported to {run_dir / 'exported'} "
+                  "(policy.onnx, policy.pt, policy.json)", flush=True)
+    finally:
+        env.close()
+    return run_dir
+
+
+def cli() -> int:
+    """The ``omninet-train`` console script: :func:`main`, exit status 0 on success."""
+    main()
+    return 0
+
+
+if __name__ == "__main__":
+    main()
