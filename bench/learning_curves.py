@@ -3,7 +3,7 @@
     python bench/learning_curves.py logs/jump-go2/<run> [<run> ...] --out docs/img/curves.png [--md]
 
 Plots, per run, against env steps: mean reward, episode length, jump success rate, apex at touch-down,
-aerial time, lin-vel tracking, estimator loss and action std.
+aerial time, lin-vel and yaw-rate tracking, the take-off assist (omni stage), estimator loss and action std.
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ PANELS: tuple[tuple[str, str], ...] = (
     ("Jump/apex", "apex at touch-down [m]"),
     ("Jump/aerial_time", "aerial time [s]"),
     ("Episode_Reward/lin_vel_tracking", "lin-vel tracking reward"),
+    ("Episode_Reward/ang_vel_tracking", "yaw-rate tracking reward"),
+    ("Curriculum/takeoff_assist", "take-off assist fraction"),
     ("Loss/estimator", "estimator loss L_reg"),
     ("Policy/mean_std", "action std"),
 )
@@ -54,7 +56,7 @@ def main() -> None:
     ap.add_argument("--md", action="store_true", help="print the last values as a markdown table")
     a = ap.parse_args()
     data = {r.name: load(r) for r in a.runs}
-    fig, axes = plt.subplots(2, 4, figsize=(18, 7))
+    fig, axes = plt.subplots(2, (len(PANELS) + 1) // 2, figsize=(4.5 * ((len(PANELS) + 1) // 2), 7))
     for ax, (tag, title) in zip(axes.flat, PANELS):
         for name, series in data.items():
             pts = _find(series, tag)
