@@ -46,8 +46,10 @@ class TerrainCfg:
     """Peak-to-peak height [m] of the rough terrain's random bumps."""
     bump_scale: float = 0.4
     """Horizontal length scale [m] of the bumps."""
-    flat_radius: float = 0.8
-    """Radius [m] of a flat patch around the spawn point, so episodes start on level ground."""
+    flat_radius: float = 0.0
+    """Radius [m] of a level patch around the spawn point (0: none, jumps take off and land on the bumps)."""
+    flat_blend: float = 0.1
+    """Width [m] over which the level patch blends into the bumps."""
     seed: int = 0
     """Seed of the terrain generator (the same terrain in every env)."""
 

@@ -32,9 +32,9 @@ def generate_heights(cfg: TerrainCfg, nrow: int, ncol: int, size_x: float, size_
     smooth -= smooth.min()
     peak = smooth.max()
     heights = smooth / peak * cfg.roughness if peak > 0 else smooth
-    # flat patch (at the mean height) around the spawn point, blended over 0.3 m
+    # level patch (at the mean height) around the spawn point, blended over flat_blend
     r = np.hypot(xs[None, :], ys[:, None])
-    blend = np.clip((r - cfg.flat_radius) / 0.3, 0.0, 1.0)
+    blend = np.clip((r - cfg.flat_radius) / max(cfg.flat_blend, 1e-6), 0.0, 1.0)
     level = float(heights.mean())
     return level + blend * (heights - level)
 
