@@ -69,6 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="--rerun serve: keep serving S seconds after the run (default: until Ctrl-C)")
     out.add_argument("--video", default=None, metavar="OUT.mp4|OUT.gif",
                      help="MuJoCo offscreen video of env 0 (EGL or OSMesa; mp4 needs imageio + imageio-ffmpeg)")
+    out.add_argument("--camera", default="side", choices=("side", "front", "track"),
+                     help="video camera: side (default) or front follow the base at a fixed height, so a jump is seen "
+                          "rising against the ground grid; track follows the base in 3-D")
     out.add_argument("--eval", action="store_true",
                      help="run the evaluation (K trials per command, eval.json + eval.md + PNGs) instead of playing")
     add_eval_args(p)
@@ -231,7 +234,7 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
             from omninet_rl.video import VideoError, VideoRecorder
 
             try:
-                video = VideoRecorder(env, args.video)
+                video = VideoRecorder(env, args.video, camera=args.camera)
             except VideoError as e:
                 return fail(f"--video: {e}")
         print(f"[play] {agent.name} | {args.task}-{args.robot} | {args.num_envs} env(s) | {steps} steps "

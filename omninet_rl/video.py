@@ -12,13 +12,36 @@ class VideoError(RuntimeError):
     """Video cannot be written here (no offscreen GL, or no encoder installed)."""
 
 
+CAMERAS: tuple[str, ...] = ("side", "front", "track")
+"""``--camera`` choices: ``side`` (default) and ``front`` follow the base in x, y only, at a fixed height, so a jump
+is seen rising against the grid and the height pole; ``track`` follows the base in 3-D (jumps look static)."""
+
+LOOKAT_HEIGHT = 0.35
+"""Height [m] the side and front cameras look at (about the standing base height)."""
+
+
+def place_camera(cam: mujoco.MjvCamera, kind: str, base_pos: np.ndarray, base_body: int) -> None:
+    """Point ``cam`` for ``kind`` at a robot whose base is at ``base_pos`` (world)."""
+    if kind == "track":
+        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        cam.trackbodyid = base_body
+        cam.distance, cam.elevation, cam.azimuth = 1.8, -15.0, 120.0
+        return
+    if kind not in CAMERAS:
+        raise VideoError(f"unknown camera {kind!r}; valid: {list(CAMERAS)}")
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = [float(base_pos[0]), float(base_pos[1]), LOOKAT_HEIGHT]
+    cam.distance, cam.elevation = 2.4, -4.0
+    cam.azimuth = 90.0 if kind == "side" else 180.0
+
+
 class VideoRecorder:
-    """Offscreen MuJoCo frames of one env (tracking camera) to ``.mp4`` (imageio + imageio-ffmpeg, the ``video``
+    """Offscreen MuJoCo frames of one env (``camera``: see :data:`CAMERAS`) to ``.mp4`` (imageio + imageio-ffmpeg, the ``video``
     extra) or ``.gif`` (Pillow). ``MUJOCO_GL`` (``egl`` or ``osmesa``) must be set before mujoco is first imported;
     ``play.py --video`` does that. Software GL renders about 10 frames/s at 640x480 on two CPU cores."""
 
     def __init__(self, env: Any, path: str, width: int = 640, height: int = 480, env_index: int = 0,
-                 fps: float | None = None):
+                 fps: float | None = None, camera: str = "side"):
         import os
 
         self.path = Path(path)
@@ -59,9 +82,9 @@ class VideoRecorder:
         self.opt = mujoco.MjvOption()
         self.opt.geomgroup[:] = 1  # the robot's geoms are in group 3, hidden by default
         self.cam = mujoco.MjvCamera()
-        self.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self.cam.trackbodyid = model.body("base").id
-        self.cam.distance, self.cam.elevation, self.cam.azimuth = 1.8, -15.0, 120.0
+        self.camera = camera
+        self.base_body = model.body("base").id
+        place_camera(self.cam, camera, np.zeros(3), self.base_body)
         self.frames = 0
 
     def add(self) -> None:
@@ -71,6 +94,7 @@ class VideoRecorder:
         d.qpos[3:7] = s.base_quat[i].cpu().numpy()
         d.qpos[7:] = s.joint_pos[i].cpu().numpy()
         mujoco.mj_forward(self.env.model, d)
+        place_camera(self.cam, self.camera, d.qpos[:3], self.base_body)
         self.renderer.update_scene(d, camera=self.cam, scene_option=self.opt)
         frame = self.renderer.render()
         if self.path.suffix.lower() == ".mp4":

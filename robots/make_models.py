@@ -343,19 +343,38 @@ OPTION = (
 )
 
 
+def height_pole() -> str:
+    """A visual-only pole 1 m beside the spawn point with bands every 0.1 m (red at 0.3, 0.5, 0.7 m): jump heights
+    can be read off a video. No collision (contype = conaffinity = 0)."""
+    lines = ['    <geom name="height_pole" type="cylinder" size="0.008 0.4" pos="0 1 0.4" contype="0" conaffinity="0" '
+             'group="1" rgba="0.9 0.9 0.9 1"/>']
+    for i in range(1, 8):
+        z = 0.1 * i
+        rgba = "0.85 0.15 0.15 1" if i in (3, 5, 7) else "0.2 0.2 0.2 1"
+        lines.append(f'    <geom name="height_mark_{i}" type="cylinder" size="0.02 0.003" pos="0 1 {_f(z)}" '
+                     f'contype="0" conaffinity="0" group="1" rgba="{rgba}"/>')
+    return "\n".join(lines) + "\n"
+
+
 def scene_xml(t: RobotTables, rough: bool, motor: str = "dcmotor") -> str:
     """A scene: the robot, the options, light and the terrain geom "floor" (plane or height field)."""
+    grid = (
+        '    <texture name="grid" type="2d" builtin="checker" rgb1="0.5 0.55 0.6" rgb2="0.44 0.48 0.53" width="200" '
+        'height="200" mark="edge" markrgb="0.85 0.85 0.85"/>\n'
+        '    <material name="grid" texture="grid" texrepeat="4 4" texuniform="true"/>\n'
+    )
     if rough:
         asset = (
             "  <asset>\n"
             "    <!-- 24 m x 24 m at 0.1 m resolution; heights are written by omninet_gym.terrain at load time -->\n"
             '    <hfield name="terrain" nrow="241" ncol="241" size="12 12 0.2 0.1"/>\n'
+            f"{grid}"
             "  </asset>\n"
         )
-        floor = '<geom name="floor" type="hfield" hfield="terrain" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" rgba="0.45 0.5 0.45 1"/>'
+        floor = '<geom name="floor" type="hfield" hfield="terrain" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" material="grid"/>'
     else:
-        asset = ""
-        floor = '<geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" rgba="0.5 0.55 0.6 1"/>'
+        asset = f"  <asset>\n{grid}  </asset>\n"
+        floor = '<geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" material="grid"/>'
     kind = "rough height-field" if rough else "flat"
     return (
         f'<mujoco model="{t.name}_{"rough" if rough else "flat"}">\n'
@@ -367,6 +386,7 @@ def scene_xml(t: RobotTables, rough: bool, motor: str = "dcmotor") -> str:
         "  <worldbody>\n"
         '    <light pos="0 0 4" dir="0 0 -1" directional="true"/>\n'
         f"    {floor}\n"
+        f"{height_pole()}"
         "  </worldbody>\n"
         f"{sensors_xml()}"
         "</mujoco>\n"

@@ -6,10 +6,20 @@
   <asset>
     <!-- 24 m x 24 m at 0.1 m resolution; heights are written by omninet_gym.terrain at load time -->
     <hfield name="terrain" nrow="241" ncol="241" size="12 12 0.2 0.1"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.5 0.55 0.6" rgb2="0.44 0.48 0.53" width="200" height="200" mark="edge" markrgb="0.85 0.85 0.85"/>
+    <material name="grid" texture="grid" texrepeat="4 4" texuniform="true"/>
   </asset>
   <worldbody>
     <light pos="0 0 4" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="hfield" hfield="terrain" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" rgba="0.45 0.5 0.45 1"/>
+    <geom name="floor" type="hfield" hfield="terrain" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" material="grid"/>
+    <geom name="height_pole" type="cylinder" size="0.008 0.4" pos="0 1 0.4" contype="0" conaffinity="0" group="1" rgba="0.9 0.9 0.9 1"/>
+    <geom name="height_mark_1" type="cylinder" size="0.02 0.003" pos="0 1 0.1" contype="0" conaffinity="0" group="1" rgba="0.2 0.2 0.2 1"/>
+    <geom name="height_mark_2" type="cylinder" size="0.02 0.003" pos="0 1 0.2" contype="0" conaffinity="0" group="1" rgba="0.2 0.2 0.2 1"/>
+    <geom name="height_mark_3" type="cylinder" size="0.02 0.003" pos="0 1 0.3" contype="0" conaffinity="0" group="1" rgba="0.85 0.15 0.15 1"/>
+    <geom name="height_mark_4" type="cylinder" size="0.02 0.003" pos="0 1 0.4" contype="0" conaffinity="0" group="1" rgba="0.2 0.2 0.2 1"/>
+    <geom name="height_mark_5" type="cylinder" size="0.02 0.003" pos="0 1 0.5" contype="0" conaffinity="0" group="1" rgba="0.85 0.15 0.15 1"/>
+    <geom name="height_mark_6" type="cylinder" size="0.02 0.003" pos="0 1 0.6" contype="0" conaffinity="0" group="1" rgba="0.2 0.2 0.2 1"/>
+    <geom name="height_mark_7" type="cylinder" size="0.02 0.003" pos="0 1 0.7" contype="0" conaffinity="0" group="1" rgba="0.85 0.15 0.15 1"/>
   </worldbody>
   <sensor>
     <contact name="FL_foot_contact" body1="FL_foot" geom2="floor" data="found force" reduce="netforce"/>

@@ -83,3 +83,35 @@ def test_logger_rejects_bad_modes():
         viz.RerunLogger(Env(), "save", None)
     with pytest.raises(ValueError, match="unknown rerun mode"):
         viz.RerunLogger(Env(), "stream", None)
+
+
+def test_video_cameras_keep_a_jump_visible():
+    """The side and front cameras follow the base in x, y but look at a fixed height: a rising base moves in the
+    frame (the old tracking camera moved with it, so a jump was invisible)."""
+    import mujoco
+    import numpy as np
+    import pytest
+
+    from omninet_rl.video import LOOKAT_HEIGHT, VideoError, place_camera
+
+    cam = mujoco.MjvCamera()
+    for kind in ("side", "front"):
+        for z in (0.34, 0.70):
+            place_camera(cam, kind, np.array([1.5, -0.2, z]), base_body=1)
+            assert cam.type == mujoco.mjtCamera.mjCAMERA_FREE
+            assert list(cam.lookat) == pytest.approx([1.5, -0.2, LOOKAT_HEIGHT])
+    place_camera(cam, "track", np.zeros(3), base_body=1)
+    assert cam.type == mujoco.mjtCamera.mjCAMERA_TRACKING and cam.trackbodyid == 1
+    with pytest.raises(VideoError, match="unknown camera"):
+        place_camera(cam, "drone", np.zeros(3), base_body=1)
+
+
+def test_scenes_have_a_ground_grid_and_a_height_pole_that_never_collides():
+    import mujoco
+    from omninet_robots import GO2
+
+    for terrain in ("flat", "rough"):
+        m = mujoco.MjModel.from_xml_path(str(GO2.scene_path(terrain)))
+        assert m.geom_matid[m.geom("floor").id] >= 0  # the grid material
+        pole = m.geom("height_pole").id
+        assert m.geom_contype[pole] == 0 and m.geom_conaffinity[pole] == 0
