@@ -282,6 +282,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trot-checkpoint", default=None, metavar="PATH|latest", help="trot checkpoint for --controller")
     p.add_argument("--log-root", default="logs", metavar="DIR", help="where --checkpoint latest looks (logs)")
     add_eval_args(p)
+    # the names mjlab / Isaac Lab users type: --seed = --eval-seed, --num-envs = --trials (one robot per trial)
+    p.add_argument("--seed", dest="eval_seed", type=int, default=argparse.SUPPRESS, help="same as --eval-seed")
+    p.add_argument("--num-envs", dest="trials", type=int, default=argparse.SUPPRESS,
+                   help="same as --trials (each trial is one robot of the batched env)")
     return p
 
 

@@ -299,6 +299,24 @@ def serve_forever(url: str | None, seconds: float | None) -> None:
         pass
 
 
+def velocity_tracking(trace: Any, dt: float, skip_s: float = 1.0) -> dict[str, tuple[float, float]]:
+    """Mean commanded vs achieved v_x, v_y (body frame) and yaw rate over all envs, after ``skip_s``."""
+    a = trace.arrays
+    k0 = min(round(skip_s / dt), max(len(a["active"]) - 2, 0))
+    act = a["active"][k0:].astype(bool)
+    if not act.any():
+        return {}
+    cmd = a["user_command"][k0:]
+    v = a["lin_vel_b"][k0:]
+    heading = np.unwrap(a["yaw"], axis=0)
+    yaw_rate = (np.diff(heading, axis=0, prepend=heading[:1]) / dt)[k0:]
+    out = {}
+    for name, c, x in (("v_x", cmd[..., 0], v[..., 0]), ("v_y", cmd[..., 1], v[..., 1]),
+                       ("yaw rate", cmd[..., 2], yaw_rate)):
+        out[name] = (float(c[act].mean()), float(x[act].mean()))
+    return out
+
+
 def print_metrics(trace: Any, env: Any, terminations: int, controller: bool, agent: Any) -> dict[str, Any]:
     """The paper's jump metrics of this run (each env is one trial), printed as a table; returned as a dict."""
     from omninet_rl.evaluate import METRIC_LABELS, find_jumps, leg_length, summarize, torque_limits, trial_metrics
@@ -320,6 +338,12 @@ def print_metrics(trace: Any, env: Any, terminations: int, controller: bool, age
         changes = int((np.diff(nets, axis=0) != 0).sum()) if len(nets) > 1 else 0
         print(f"[play] controller: {sw} jump->stand switches, {changes} policy changes (trot<->jump), "
               f"{terminations} terminations")
+    tracking = velocity_tracking(trace, dt)
+    if env.cfg.task == "trot" or not jumps_all:
+        print("[play] velocity tracking (mean after the first second, body frame): "
+              + ", ".join(f"{k} commanded {c:+.2f} achieved {a:+.2f}" for k, (c, a) in tracking.items()))
+        if env.cfg.task == "trot":
+            return {"tracking": tracking}
     keys = ["success_rate", "apex_height", "max_base_speed", "min_feet_height_body", "aerial_time",
             "forward_distance", "lateral_distance", "jump_length_over_body", "yaw_per_jump_deg",
             "cycle_forward_distance", "cycle_lateral_distance", "cycle_yaw_deg", "direction_error_deg",

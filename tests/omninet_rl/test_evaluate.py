@@ -217,3 +217,10 @@ def test_cycle_metrics_span_lift_off_to_lift_off():
     assert j.cycle_yaw_deg == pytest.approx(0.0, abs=1e-9)
     assert j.direction_error_deg == pytest.approx(math.degrees(math.atan2(0.1, 0.8)))
     assert math.isnan(jumps[1].cycle_forward_distance)
+
+
+def test_cli_accepts_seed_and_num_envs_as_aliases():
+    args = ev.build_parser().parse_args(["--seed", "20000", "--num-envs", "3"])
+    assert args.eval_seed == 20000 and args.trials == 3
+    args = ev.build_parser().parse_args([])
+    assert args.eval_seed == 10_000 and args.trials == 5

@@ -220,3 +220,9 @@ def test_play_and_evaluate_share_one_rollout_and_record_the_same_trace(tmp_path,
     a, b = traces
     for k in ("base_height", "q", "tau", "command", "user_command", "phase"):
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_trot_runs_report_velocity_tracking(capsys):
+    assert play.main(["--task", "trot", "--agent", "zero", "--steps", "80", "--vx", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "velocity tracking" in out and "v_x commanded +0.50" in out
