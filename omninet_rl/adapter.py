@@ -2,30 +2,7 @@
 as ``omninet_rl.adapter:EstimatorPPO`` / ``omninet_rl.adapter:EstimatorActorModel``, so this module re-exports
 the package. New code imports from :mod:`omninet_rl.rsl`."""
 
-from .rsl import (
-    PPO_UPDATE_SHA256,
-    RSL_RL_VERSION,
-    EstimatorActorModel,
-    EstimatorPPO,
-    OmniNetRunner,
-    OmniNetVecEnv,
-    build_actor,
-    load_actor,
-    load_policy,
-    make_metadata,
-    upstream_update_hash,
-)
+from . import rsl
+from .rsl import *  # noqa: F403
 
-__all__ = [
-    "PPO_UPDATE_SHA256",
-    "RSL_RL_VERSION",
-    "EstimatorActorModel",
-    "EstimatorPPO",
-    "OmniNetRunner",
-    "OmniNetVecEnv",
-    "build_actor",
-    "load_actor",
-    "load_policy",
-    "make_metadata",
-    "upstream_update_hash",
-]
+__all__ = rsl.__all__  # pyright: ignore[reportUnsupportedDunderAll]

@@ -112,55 +112,55 @@ def parse_commands(spec: str | None) -> list[EvalCommand]:
 
 
 # -- timed scripts (play.py --script) ---------------------------------------------------------------------
-@dataclass(frozen=True)
-class Segment:
-    """One part of a timed command script."""
-
-    label: str
-    """Shown in the status panel and the events log."""
-    duration_s: float
-    """How long this command is held."""
-    vx: float = 0.0
-    """Forward velocity [m/s]."""
-    vy: float = 0.0
-    """Lateral velocity [m/s]."""
-    yaw_rate: float = 0.0
-    """Yaw rate [rad/s]."""
-    height: float = 0.32
-    """Height command [m]; below the jump threshold (0.38) it is the stand/trot command."""
-
-    def array(self) -> np.ndarray:
-        return np.array([self.vx, self.vy, self.yaw_rate, self.height], np.float64)
-
-
 STAND = 0.32
+"""The stand/trot height command of a script segment that asks for no jump."""
+
+
+@dataclass(frozen=True)
+class Segment(EvalCommand):
+    """One part of a timed command script: a command (``name`` is its label) held for ``duration_s``."""
+
+    height: float = STAND
+    """Height command [m]; below the jump threshold (0.38) it is the stand/trot command."""
+    duration_s: float = 1.0
+    """How long this command is held [s]."""
+
+    @property
+    def label(self) -> str:
+        return self.name
+
+
+def _seg(label: str, duration_s: float, **command: float) -> Segment:
+    return Segment(label, duration_s=duration_s, **command)
+
+
 YAW_270_RATE = round(np.deg2rad(270.0) / 0.8, 2)
 """Yaw rate [rad/s] that turns 270 deg over ~0.8 s of take-off and flight (far outside the trained +-0.8 rad/s:
 the authors never trained yaw commands, docs/sources.md §S3, so this is always extrapolation)."""
 
 SCRIPTS: dict[str, tuple[Segment, ...]] = {
     "demo": (
-        Segment("stand", 1.0),
-        Segment("forward jump", 2.0, vx=1.0, height=0.66),
-        Segment("stand", 1.0),
-        Segment("side jump", 2.0, vy=0.5, height=0.55),
-        Segment("stand", 1.0),
-        Segment("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
-        Segment("stand", 1.5),
+        _seg("stand", 1.0),
+        _seg("forward jump", 2.0, vx=1.0, height=0.66),
+        _seg("stand", 1.0),
+        _seg("side jump", 2.0, vy=0.5, height=0.55),
+        _seg("stand", 1.0),
+        _seg("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
+        _seg("stand", 1.5),
     ),
-    "forward": (Segment("stand", 1.0), Segment("forward jump", 3.0, vx=1.0, height=0.66), Segment("stand", 1.0)),
-    "up": (Segment("stand", 1.0), Segment("up jump 0.66", 2.0, height=0.66), Segment("stand", 1.0),
-           Segment("up jump 0.52", 2.0, height=0.52), Segment("stand", 1.0)),
-    "side": (Segment("stand", 1.0), Segment("side jump", 3.0, vy=0.5, height=0.55), Segment("stand", 1.0)),
-    "yaw270": (Segment("stand", 1.0), Segment("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
-               Segment("stand", 2.0)),
+    "forward": (_seg("stand", 1.0), _seg("forward jump", 3.0, vx=1.0, height=0.66), _seg("stand", 1.0)),
+    "up": (_seg("stand", 1.0), _seg("up jump 0.66", 2.0, height=0.66), _seg("stand", 1.0),
+           _seg("up jump 0.52", 2.0, height=0.52), _seg("stand", 1.0)),
+    "side": (_seg("stand", 1.0), _seg("side jump", 3.0, vy=0.5, height=0.55), _seg("stand", 1.0)),
+    "yaw270": (_seg("stand", 1.0), _seg("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
+               _seg("stand", 2.0)),
     "walk-jump": (
-        Segment("trot", 2.0, vx=0.5),
-        Segment("walking jump", 1.0, vx=0.5, height=0.60),
-        Segment("trot", 2.0, vx=0.5),
-        Segment("walking jump", 1.0, vx=0.5, height=0.60),
-        Segment("trot", 2.0, vx=0.5),
-        Segment("stand", 1.0),
+        _seg("trot", 2.0, vx=0.5),
+        _seg("walking jump", 1.0, vx=0.5, height=0.60),
+        _seg("trot", 2.0, vx=0.5),
+        _seg("walking jump", 1.0, vx=0.5, height=0.60),
+        _seg("trot", 2.0, vx=0.5),
+        _seg("stand", 1.0),
     ),
 }
 """Built-in ``--script`` sequences (stand, forward, side and 270 deg yaw jumps; Fig. 8's walk-jump)."""
@@ -174,7 +174,7 @@ def load_script(spec: str) -> tuple[Segment, ...]:
     if path.suffix == ".json":
         try:
             items = json.loads(path.read_text())
-            return tuple(Segment(**d) for d in items)
+            return tuple(Segment(**{("name" if k == "label" else k): v for k, v in d.items()}) for d in items)
         except (OSError, json.JSONDecodeError, TypeError) as e:
             raise ValueError(f"cannot read script {spec}: {e}") from e
     raise ValueError(f"unknown script {spec!r}; built-in: {list(SCRIPTS)}, or a .json file of segments")
