@@ -114,6 +114,17 @@ class FlightAuthorsJumpRewardsCfg(AuthorsJumpRewardsCfg):
 
 
 @dataclass
+class FlightAuthorsTrackJumpRewardsCfg(FlightAuthorsJumpRewardsCfg):
+    """``flight_authors`` with the velocity and yaw-rate tracking weights tripled (option for the omnidirectional
+    stage). With the authors' weights one successful jump (40 x dt) pays more than a whole jump cycle of perfect
+    velocity tracking (1.0 x dt x ~30 steps), so a policy keeps jumping in place; at 3.0 / 1.5 tracking a cycle is
+    worth about two successful jumps, close to Table I's balance (success 20, tracking 1.5 / 0.6)."""
+
+    lin_vel_tracking: RewardTerm = term(R.lin_vel_tracking, 3.0)
+    ang_vel_tracking: RewardTerm = term(R.ang_vel_tracking, 1.5)
+
+
+@dataclass
 class ShapedJumpRewardsCfg(FlightLowPoseJumpRewardsCfg):
     """``flight_lowpose`` plus an upward-velocity bonus (shaping option against the standing collapse)."""
 
@@ -151,6 +162,7 @@ REWARD_PRESETS: dict[str, type] = {
     "flight_lowpose": FlightLowPoseJumpRewardsCfg,
     "flight_authors_pose": FlightAuthorsPoseJumpRewardsCfg,
     "flight_authors": FlightAuthorsJumpRewardsCfg,
+    "flight_authors_track": FlightAuthorsTrackJumpRewardsCfg,
     "shaped": ShapedJumpRewardsCfg,
     "authors": AuthorsJumpRewardsCfg,
     "trot": TrotRewardsCfg,
@@ -261,6 +273,7 @@ __all__ = [
     "AuthorsJumpRewardsCfg",
     "FlightAuthorsJumpRewardsCfg",
     "FlightAuthorsPoseJumpRewardsCfg",
+    "FlightAuthorsTrackJumpRewardsCfg",
     "FlightJumpRewardsCfg",
     "FlightLowPoseJumpRewardsCfg",
     "JumpRewardsCfg",

@@ -165,6 +165,11 @@ def test_option_presets_differ_from_table_one_only_where_documented():
     assert fa["height_tracking"] == 2.0 and fa["successful_jump"] == 40.0
     assert fa["feet_air_time"] == fa["stand_still"] == 0.0
     assert reward_terms(FlightAuthorsJumpRewardsCfg())["height_tracking"].params == {"flight_only": True}
+    from omninet_gym.tasks import FlightAuthorsTrackJumpRewardsCfg
+
+    ft = {k: t.weight for k, t in reward_terms(FlightAuthorsTrackJumpRewardsCfg()).items()}
+    assert {k for k in fa if ft[k] != fa[k]} == {"lin_vel_tracking", "ang_vel_tracking"}
+    assert (ft["lin_vel_tracking"], ft["ang_vel_tracking"]) == (3.0, 1.5)
     for name in REWARD_PRESETS:  # every preset builds a config
         make_cfg("trot" if name == "trot" else "jump", "go2", rewards=name)
 
