@@ -1,5 +1,5 @@
 """Training-time schedules that make omnidirectional jumps emerge (``CurriculumCfg``): a command curriculum that
-widens the planar and yaw-rate commands, and a take-off assist annealed to zero.
+widens the planar and yaw-rate commands, a take-off assist annealed to zero, and a later stage's reward weights.
 
 Both are functions of the policy steps per env since training began (``env.common_step_counter``, which a
 resumed run restores from its checkpoint's iteration), so a run can stop and resume anywhere in the schedule.
@@ -29,6 +29,13 @@ def assist_fraction(cfg: CurriculumCfg, step: int) -> float:
     return cfg.takeoff_assist * (1.0 - _progress(step, cfg.takeoff_assist_steps))
 
 
+def reward_weights(cfg: CurriculumCfg, step: int) -> dict[str, float]:
+    """Reward weights the schedule sets at ``step`` (empty before ``reward_weights_at``)."""
+    if cfg.reward_weights_at <= 0 or step < cfg.reward_weights_at:
+        return {}
+    return dict(cfg.reward_weights)
+
+
 def assist_velocity(command: torch.Tensor, base_quat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """World-frame planar velocity (n, 2) and yaw rate (n,) that fulfil ``command`` (n, 4) [v_x, v_y, yaw rate,
     h] in the heading frame of ``base_quat`` (n, 4, wxyz)."""
@@ -39,4 +46,4 @@ def assist_velocity(command: torch.Tensor, base_quat: torch.Tensor) -> tuple[tor
     return torch.stack([c * vx - s * vy, s * vx + c * vy], dim=-1), command[:, 2]
 
 
-__all__ = ["assist_fraction", "assist_velocity", "command_scale"]
+__all__ = ["assist_fraction", "assist_velocity", "command_scale", "reward_weights"]

@@ -19,7 +19,7 @@ from tensordict import TensorDict
 
 from .commands import CommandManager
 from .config import CurriculumCfg, EnvCfg
-from .curriculum import assist_fraction, assist_velocity, command_scale
+from .curriculum import assist_fraction, assist_velocity, command_scale, reward_weights
 from .deployment import deployment_info
 from .jump import JumpTracker
 from .kinematics import IKTargetsCfg, phase_pose_targets
@@ -78,6 +78,7 @@ class OmniJumpEnv(gym.Env):
         self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
         self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device)
         self.termination_manager = TerminationManager(cfg.terminations)
+        self._stage_weights: dict[str, float] = {}
         self.history = History(
             num_envs, cfg.observations.history_length, sum(n for _, n, _ in POLICY_LAYOUT), self.device
         )
@@ -270,6 +271,10 @@ class OmniJumpEnv(gym.Env):
         """Advance the training schedules (``omninet_gym.curriculum``): command scale and take-off assist."""
         c = self.cfg.curriculum
         self.commands.scale = command_scale(c, self.common_step_counter)
+        weights = reward_weights(c, self.common_step_counter)
+        if weights and weights != self._stage_weights:
+            self.reward_manager.set_weights(weights)
+            self._stage_weights = weights
         frac = assist_fraction(c, self.common_step_counter)
         if frac <= 0:
             return

@@ -7,6 +7,7 @@ term by the policy dt (legged_gym convention, docs/sources.md §S1) and keeps pe
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING
 
 import torch
@@ -133,7 +134,9 @@ class RewardManager:
     """Evaluates the weighted terms of a rewards config and keeps per-episode sums per term."""
 
     def __init__(self, rewards_cfg: object, num_envs: int, step_dt: float, device: torch.device):
-        self.terms: dict[str, RewardTerm] = {k: t for k, t in reward_terms(rewards_cfg).items() if t.weight != 0.0}
+        # copies: a schedule may change a weight during training without touching the config
+        self.terms: dict[str, RewardTerm] = {k: dataclasses.replace(t) for k, t in reward_terms(rewards_cfg).items()
+                                             if t.weight != 0.0}
         self.step_dt = step_dt
         self.episode_sums = {k: torch.zeros(num_envs, device=device) for k in self.terms}
         self.last_terms: dict[str, torch.Tensor] = {}
@@ -148,6 +151,13 @@ class RewardManager:
             self.episode_sums[name] += value
             total += value
         return total
+
+    def set_weights(self, weights: dict[str, float]) -> None:
+        """Change the weights of active terms (a training stage); unknown or inactive names raise."""
+        for name, w in weights.items():
+            if name not in self.terms:
+                raise ValueError(f"reward term {name!r} is not active in this task; active: {list(self.terms)}")
+            self.terms[name].weight = float(w)
 
     def episode_log(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, float]:
         """Mean episode sum per term over ``env_ids`` divided by the episode length (Isaac Lab style); resets

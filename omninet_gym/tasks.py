@@ -206,6 +206,8 @@ OMNI_CURRICULUM = CurriculumCfg(
     command_ramp_steps=500 * 24,  # 500 iterations of 24 steps
     takeoff_assist=0.5,
     takeoff_assist_steps=800 * 24,  # gone after 800 iterations
+    reward_weights_at=1000 * 24,  # second stage from iteration 1000: the tracking weights of flight_authors_track
+    reward_weights={"lin_vel_tracking": 3.0, "ang_vel_tracking": 1.5},
 )
 """Schedules of the ``omni`` stage (``omninet_gym.curriculum``)."""
 

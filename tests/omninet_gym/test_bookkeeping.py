@@ -191,3 +191,23 @@ def test_success_band_to_the_millimetre():
         tr.update(f, h, torch.zeros(4), torch.zeros(4, 2), cmd, jump)
     assert tr.touchdown.all()
     assert tr.success.tolist() == [True, True, False, False]
+
+
+def test_training_schedules_follow_the_step_counter():
+    """The omni stage's schedules: command scale and take-off assist by step, the later stage's reward weights from
+    their step on (without touching the config), and a resume (set_training_step) lands on the same values."""
+    from omninet_gym.curriculum import assist_fraction, command_scale
+    from omninet_gym.tasks import OMNI_CURRICULUM
+
+    c = OMNI_CURRICULUM
+    assert command_scale(c, 0) == pytest.approx(0.15) and command_scale(c, c.command_ramp_steps) == 1.0
+    assert assist_fraction(c, 0) == pytest.approx(0.5) and assist_fraction(c, c.takeoff_assist_steps) == 0.0
+    env = make_env("jump", "go2", num_envs=2, commands="omni", rewards="flight_authors")
+    lin = env.reward_manager.terms["lin_vel_tracking"]
+    assert lin.weight == 1.0
+    env.set_training_step(c.reward_weights_at - 2)  # the next step counts as reward_weights_at - 1
+    env.step(torch.zeros(2, 12))
+    assert lin.weight == 1.0 and env.commands.scale == 1.0
+    env.step(torch.zeros(2, 12))
+    assert lin.weight == 3.0 and env.reward_manager.terms["ang_vel_tracking"].weight == 1.5
+    assert env.cfg.rewards.lin_vel_tracking.weight == 1.0  # the config is untouched
