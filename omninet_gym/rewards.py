@@ -156,7 +156,7 @@ class RewardManager:
         """Change the weights of active terms (a training stage); unknown or inactive names raise."""
         for name, w in weights.items():
             if name not in self.terms:
-                raise ValueError(f"reward term {name!r} is not active in this task; active: {list(self.terms)}")
+                raise ValueError(f"reward term {name!r} is not active in these rewards; active: {list(self.terms)}")
             self.terms[name].weight = float(w)
 
     def episode_log(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, float]:
