@@ -72,6 +72,8 @@ class EvalCfg:
     """Apply the training domain randomisation (Table II) and initial-state noise, so trials differ."""
     terrain: str = "flat"
     """``flat`` or ``rough``."""
+    device: str = "cpu"
+    """Torch device of the evaluation env (policies run on the CPU; observations and actions are moved)."""
     motor: str = "dcmotor"
     """Motor model of the evaluation env (``omninet_robots.MOTORS``); a policy may be scored on another than its own."""
     terminations: str = "paper"
@@ -91,7 +93,7 @@ class EvalCfg:
         """From the flags of :func:`add_eval_args` (plus ``--terrain`` and ``--controller``)."""
         return cls(trials=args.trials, duration_s=args.duration, seed=args.eval_seed, randomize=not args.no_randomize,
                    terrain=args.terrain, controller=args.controller, plots=not args.no_plots,
-                   terminations=args.terminations, motor=args.motor)
+                   terminations=args.terminations, motor=args.motor, device=args.device)
 
 
 
@@ -121,7 +123,7 @@ def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: 
     """K trials of one command; returns per-trial results, the trace and the (closed) env's facts."""
     from omninet_gym import make_env
 
-    env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed,
+    env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed, device=cfg.device,
                    cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations, cfg.motor))
     try:
         require_compatible(agent, env.deployment_info(), task)
@@ -262,6 +264,7 @@ def add_eval_args(p: argparse.ArgumentParser) -> None:
                    help="evaluate without the training domain randomisation (then all trials are identical)")
     p.add_argument("--terminations", default="paper", choices=("paper", "authors"),
                    help="contacts that count as a fall: paper (trunk, hip, thigh, calf; default) or authors (no calf)")
+    p.add_argument("--device", default="cpu", help="torch device of the env: cpu | cuda | cuda:<i> (default cpu)")
     p.add_argument("--motor", default="dcmotor", choices=("dcmotor", "ideal"),
                    help="motor model of the evaluation env: dcmotor (torque-speed limited, default) or ideal")
     p.add_argument("--no-plots", action="store_true", help="skip the PNGs")

@@ -130,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         rerun_mode, rerun_path = parse_rerun(args.rerun)
+        from omninet_gym.torch_utils import normalize_device
+
+        normalize_device(args.device)
     except ValueError as e:
         return fail(str(e))
     if args.num_envs < 1:
@@ -193,7 +196,7 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
     from omninet_rl.policy import require_compatible, trained_ranges
     from omninet_rl.rollout import rollout
 
-    env = make_env(args.task, args.robot, num_envs=args.num_envs, seed=args.seed,
+    env = make_env(args.task, args.robot, num_envs=args.num_envs, seed=args.seed, device=args.device,
                    cfg=eval_env_cfg(args.task, args.robot, args.terrain, randomize=False, motor=args.motor))
     try:
         info = env.deployment_info()

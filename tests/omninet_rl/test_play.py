@@ -226,3 +226,17 @@ def test_trot_runs_report_velocity_tracking(capsys):
     assert play.main(["--task", "trot", "--agent", "zero", "--steps", "80", "--vx", "0.5"]) == 0
     out = capsys.readouterr().out
     assert "velocity tracking" in out and "v_x commanded +0.50" in out
+
+
+def test_device_flag_on_play_and_evaluate(capsys):
+    import torch as _torch
+
+    import omninet_rl.evaluate as ev_mod
+
+    assert play.main(["--agent", "zero", "--steps", "3", "--device", "cpu:0"]) == 0
+    if not _torch.cuda.is_available():
+        assert play.main(["--agent", "zero", "--steps", "3", "--device", "cuda"]) == 2
+        assert "CUDA is not available" in capsys.readouterr().err
+        assert ev_mod.main(["--agent", "zero", "--trials", "1", "--duration", "0.1", "--no-plots", "--device", "cuda",
+                            "--commands", "up-0.52"]) == 2
+        assert "CUDA is not available" in capsys.readouterr().err
