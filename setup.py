@@ -21,7 +21,7 @@ setup(
         "omninet_robots.aliengo",
     ],
     package_dir={"omninet_robots": "robots"},
-    package_data={"omninet_robots": ["*/*.xml", "*/policies/*.onnx", "*/policies/*.json", "*/policies/*.md"]},
+    package_data={"omninet_robots": ["*/*.xml", "*/policies/*.onnx", "*/policies/*.json", "*/policies/*.md", "*/policies/*.pt"]},
     install_requires=[
         "torch>=2.6",
         "numpy>=1.26",
