@@ -11,13 +11,10 @@ Modelling choices (see ``docs/robots.md``):
   ``conaffinity=1``: robot-floor pairs collide, robot-robot pairs never do (no self-collision);
 * the foot is its own welded body (no joint) below the calf, so a contact sensor on the calf body sees the
   shank and never the foot;
-* two motor models, one robot file each (``MOTORS`` in ``robots/spec.py``):
-  ``dcmotor`` (default, ``<robot>.xml``): MuJoCo's native ``<dcmotor>`` with position input, the PD law
-  ``tau = kp (q* - q) - kd qdot`` in torque space, and the voltage limit that makes the available torque fall
-  linearly with joint speed, ``tau_max(w) = tau_stall (1 - |w| / w_0)`` (URDF effort and velocity limits), capped
-  at ``tau_stall``; plus the rotor's reflected inertia as joint ``armature`` where it is published;
-  ``ideal`` (``<robot>_ideal.xml``): ``position`` actuators with ``kp``/``kv``, clipped at the URDF effort at any
-  speed (no armature). Both act inside every physics substep;
+* two motor models, one robot file each (``MOTORS`` in ``robots/spec.py``; docs/robots.md): ``dcmotor``
+  (``<robot>.xml``): MuJoCo's ``<dcmotor>``, PD in torque space, torque falling linearly with joint speed to zero at
+  the URDF velocity limit, rotor armature where published; ``ideal`` (``<robot>_ideal.xml``): ``position``
+  actuators clipped at the URDF effort at any speed. Both act inside every physics substep;
 * joint and actuator order FL, FR, RL, RR x (hip, thigh, calf), the order the policy uses.
 """
 
@@ -226,9 +223,7 @@ def _mirror_pos(p: tuple[float, float, float], leg: str) -> tuple[float, float, 
 
 
 MOTOR_VOLTAGE = 24.0
-"""Supply voltage [V] of the ``dcmotor`` model. Any value gives the same torque-speed line (the motor constant and
-resistance are derived from the stall torque and no-load speed at this voltage); it only names the controller's
-voltage limit."""
+"""Supply voltage [V] of ``dcmotor``; any value gives the same line (constant and resistance follow from it)."""
 
 
 def actuator_xml(t: RobotTables, spec: RobotSpec, motor: str, leg: str, j: int) -> str:
@@ -344,8 +339,7 @@ OPTION = (
 
 
 def height_pole() -> str:
-    """A visual-only pole 1 m beside the spawn point with bands every 0.1 m (red at 0.3, 0.5, 0.7 m): jump heights
-    can be read off a video. No collision (contype = conaffinity = 0)."""
+    """A visual-only pole 1 m beside the spawn, bands every 0.1 m (red at 0.3, 0.5, 0.7 m), never colliding."""
     lines = ['    <geom name="height_pole" type="cylinder" size="0.008 0.4" pos="0 1 0.4" contype="0" conaffinity="0" '
              'group="1" rgba="0.9 0.9 0.9 1"/>']
     for i in range(1, 8):
@@ -358,11 +352,9 @@ def height_pole() -> str:
 
 def scene_xml(t: RobotTables, rough: bool, motor: str = "dcmotor") -> str:
     """A scene: the robot, the options, light and the terrain geom "floor" (plane or height field)."""
-    grid = (
-        '    <texture name="grid" type="2d" builtin="checker" rgb1="0.5 0.55 0.6" rgb2="0.44 0.48 0.53" width="200" '
-        'height="200" mark="edge" markrgb="0.85 0.85 0.85"/>\n'
-        '    <material name="grid" texture="grid" texrepeat="4 4" texuniform="true"/>\n'
-    )
+    grid = ('    <texture name="grid" type="2d" builtin="checker" rgb1="0.5 0.55 0.6" rgb2="0.44 0.48 0.53" width="200" '
+            'height="200" mark="edge" markrgb="0.85 0.85 0.85"/>\n'
+            '    <material name="grid" texture="grid" texrepeat="4 4" texuniform="true"/>\n')
     if rough:
         asset = (
             "  <asset>\n"
