@@ -79,6 +79,7 @@ class OmniJumpEnv(gym.Env):
         self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device)
         self.termination_manager = TerminationManager(cfg.terminations)
         self._stage_weights: dict[str, float] = {}
+        self._has_schedules = cfg.curriculum != CurriculumCfg()
         self.history = History(
             num_envs, cfg.observations.history_length, sum(n for _, n, _ in POLICY_LAYOUT), self.device
         )
@@ -200,7 +201,7 @@ class OmniJumpEnv(gym.Env):
         n_div = int(diverged.sum())
         self.num_divergences += n_div
         log["Episode_Termination/sim_diverged"] = float(n_div)
-        if self.cfg.curriculum != CurriculumCfg():
+        if self._has_schedules:
             log["Curriculum/command_scale"] = self.commands.scale
             log["Curriculum/takeoff_assist"] = assist_fraction(c.curriculum, self.common_step_counter)
         self._push()
@@ -242,7 +243,7 @@ class OmniJumpEnv(gym.Env):
             raise ValueError(f"actions must have shape ({self.num_envs}, 12), got {tuple(action.shape)}")
         if not action.dtype.is_floating_point:
             raise ValueError(f"actions must be a floating-point tensor, got {action.dtype}")
-        if normalize_device(action.device) != self.device:
+        if action.device != self.device and normalize_device(action.device) != self.device:
             raise ValueError(f"actions are on {action.device}, the env is on {self.device}")
         if not torch.isfinite(action).all():
             bad = (~torch.isfinite(action).all(dim=1)).nonzero().squeeze(-1)[:5].tolist()
