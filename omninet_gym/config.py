@@ -100,11 +100,9 @@ class CurriculumCfg:
     so landings with every commanded momentum are experienced before the policy can produce it (take-off assist)."""
     takeoff_assist_steps: int = 0
     """Policy steps per env over which the assisted fraction falls linearly to 0 (the policy must end without it)."""
-    reward_weights_at: int = 0
-    """From this many policy steps per env on, the reward terms named in ``reward_weights`` get those weights (a
-    later training stage; 0: never)."""
-    reward_weights: dict[str, float] = field(default_factory=dict)
-    """Reward term name -> weight from ``reward_weights_at`` on."""
+    reward_stages: tuple[tuple[int, dict[str, float]], ...] = ()
+    """Later training stages: (policy steps per env, {reward term: weight}) in increasing order; from its step on a
+    stage's weights apply on top of the earlier stages'. A term a stage names may be off (weight 0) before it."""
 
 
 @dataclass

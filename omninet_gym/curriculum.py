@@ -30,10 +30,17 @@ def assist_fraction(cfg: CurriculumCfg, step: int) -> float:
 
 
 def reward_weights(cfg: CurriculumCfg, step: int) -> dict[str, float]:
-    """Reward weights the schedule sets at ``step`` (empty before ``reward_weights_at``)."""
-    if cfg.reward_weights_at <= 0 or step < cfg.reward_weights_at:
-        return {}
-    return dict(cfg.reward_weights)
+    """Reward weights the stages set at ``step`` (later stages override earlier ones; empty before the first)."""
+    out: dict[str, float] = {}
+    for at, weights in cfg.reward_stages:
+        if at > 0 and step >= at:
+            out.update(weights)
+    return out
+
+
+def scheduled_terms(cfg: CurriculumCfg) -> set[str]:
+    """Reward terms some stage sets (kept by the reward manager even while their weight is 0)."""
+    return {name for _, weights in cfg.reward_stages for name in weights}
 
 
 def assist_velocity(command: torch.Tensor, base_quat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -46,4 +53,4 @@ def assist_velocity(command: torch.Tensor, base_quat: torch.Tensor) -> tuple[tor
     return torch.stack([c * vx - s * vy, s * vx + c * vy], dim=-1), command[:, 2]
 
 
-__all__ = ["assist_fraction", "assist_velocity", "command_scale", "reward_weights"]
+__all__ = ["assist_fraction", "assist_velocity", "command_scale", "reward_weights", "scheduled_terms"]

@@ -19,7 +19,7 @@ from tensordict import TensorDict
 
 from .commands import CommandManager
 from .config import CurriculumCfg, EnvCfg
-from .curriculum import assist_fraction, assist_velocity, command_scale, reward_weights
+from .curriculum import assist_fraction, assist_velocity, command_scale, reward_weights, scheduled_terms
 from .deployment import deployment_info
 from .jump import JumpTracker
 from .kinematics import IKTargetsCfg, phase_pose_targets
@@ -76,7 +76,8 @@ class OmniJumpEnv(gym.Env):
         self.commands = CommandManager(cfg.commands, num_envs, self.step_dt, self.device, self.gen)
         self.commands.scale = command_scale(cfg.curriculum, 0)
         self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
-        self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device)
+        self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device,
+                                            scheduled=scheduled_terms(cfg.curriculum))
         self.termination_manager = TerminationManager(cfg.terminations)
         self._stage_weights: dict[str, float] = {}
         self._has_schedules = cfg.curriculum != CurriculumCfg()

@@ -8,6 +8,7 @@ term by the policy dt (legged_gym convention, docs/sources.md §S1) and keeps pe
 from __future__ import annotations
 
 import dataclasses
+import inspect
 from typing import TYPE_CHECKING
 
 import torch
@@ -55,6 +56,26 @@ def lin_vel_tracking(env: OmniJumpEnv, coef: float = 4.0) -> torch.Tensor:
 def ang_vel_tracking(env: OmniJumpEnv, coef: float = 4.0) -> torch.Tensor:
     """e^{-coef (w*_yaw - w_yaw)^2} with the body-frame yaw rate."""
     return torch.exp(-coef * (env.commands.command[:, 2] - env.state.base_ang_vel_b[:, 2]) ** 2)
+
+
+def lin_vel_progress(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
+    """Planar velocity along the commanded direction as a fraction of the commanded speed, clipped to [0, 1]
+    (shaping option, not in Table I). Unlike the exponential tracking kernel, whose gradient vanishes once the
+    commanded speed is far above what the policy reaches (e^{-4 * 1.2^2} = 0.003), it pays every m/s gained."""
+    v = quat_rotate_inverse(yaw_quat(env.state.yaw), env.state.base_lin_vel_w)[:, :2]
+    cmd = env.commands.command[:, :2]
+    speed = cmd.norm(dim=1)
+    along = (v * cmd).sum(dim=1) / speed.clamp_min(1e-6)
+    return ((along / speed.clamp_min(1e-6)).clamp(0.0, 1.0) * (speed > min_command))
+
+
+def yaw_progress(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
+    """Body yaw rate in the commanded sense as a fraction of the commanded rate, clipped to [0, 1] (shaping option,
+    not in Table I): the linear counterpart of ``ang_vel_tracking`` for turning jumps."""
+    cmd = env.commands.command[:, 2]
+    rate = cmd.abs()
+    frac = env.state.base_ang_vel_b[:, 2] * torch.sign(cmd) / rate.clamp_min(1e-6)
+    return frac.clamp(0.0, 1.0) * (rate > min_command)
 
 
 # -- pose ---------------------------------------------------------------------------------------------
@@ -133,10 +154,18 @@ def lin_vel_z(env: OmniJumpEnv) -> torch.Tensor:
 class RewardManager:
     """Evaluates the weighted terms of a rewards config and keeps per-episode sums per term."""
 
-    def __init__(self, rewards_cfg: object, num_envs: int, step_dt: float, device: torch.device):
-        # copies: a schedule may change a weight during training without touching the config
+    def __init__(self, rewards_cfg: object, num_envs: int, step_dt: float, device: torch.device,
+                 scheduled: set[str] | frozenset[str] = frozenset()):
+        # copies: a schedule may change a weight during training without touching the config; terms a schedule
+        # sets (``scheduled``) are kept while their weight is still 0
         self.terms: dict[str, RewardTerm] = {k: dataclasses.replace(t) for k, t in reward_terms(rewards_cfg).items()
-                                             if t.weight != 0.0}
+                                             if t.weight != 0.0 or k in scheduled}
+        for name in sorted(set(scheduled) - set(self.terms)):  # a stage adds a term these rewards do not declare
+            func = globals().get(name)
+            if not inspect.isfunction(func) or func.__module__ != __name__ or name.startswith("_"):
+                raise ValueError(f"a reward stage sets {name!r}, which is neither in these rewards nor a reward "
+                                 "function of omninet_gym.rewards")
+            self.terms[name] = RewardTerm(func, 0.0)
         self.step_dt = step_dt
         self.episode_sums = {k: torch.zeros(num_envs, device=device) for k in self.terms}
         self.last_terms: dict[str, torch.Tensor] = {}

@@ -125,6 +125,19 @@ class FlightAuthorsTrackJumpRewardsCfg(FlightAuthorsJumpRewardsCfg):
 
 
 @dataclass
+class FlightAuthorsProgressJumpRewardsCfg(FlightAuthorsTrackJumpRewardsCfg):
+    """``flight_authors_track`` plus linear progress terms (option for long and turning jumps). The exponential
+    tracking kernels pay nothing once a command is far above what the policy reaches (v* = 2 m/s at 0.8 m/s:
+    e^{-4 * 1.44} = 0.003; a 2.5 rad/s turn at 0.2 rad/s: 6e-10), so PPO sees no gradient towards longer or
+    more turning jumps; the progress terms pay each m/s and rad/s gained in the commanded sense."""
+
+    lin_vel_progress: RewardTerm = term(R.lin_vel_progress, 1.5)
+    """Shaping: planar velocity along the command / commanded speed, in [0, 1]."""
+    yaw_progress: RewardTerm = term(R.yaw_progress, 2.0)
+    """Shaping: yaw rate in the commanded sense / commanded rate, in [0, 1]."""
+
+
+@dataclass
 class ShapedJumpRewardsCfg(FlightLowPoseJumpRewardsCfg):
     """``flight_lowpose`` plus an upward-velocity bonus (shaping option against the standing collapse)."""
 
@@ -163,6 +176,7 @@ REWARD_PRESETS: dict[str, type] = {
     "flight_authors_pose": FlightAuthorsPoseJumpRewardsCfg,
     "flight_authors": FlightAuthorsJumpRewardsCfg,
     "flight_authors_track": FlightAuthorsTrackJumpRewardsCfg,
+    "flight_authors_progress": FlightAuthorsProgressJumpRewardsCfg,
     "shaped": ShapedJumpRewardsCfg,
     "authors": AuthorsJumpRewardsCfg,
     "trot": TrotRewardsCfg,
@@ -206,8 +220,12 @@ OMNI_CURRICULUM = CurriculumCfg(
     command_ramp_steps=500 * 24,  # 500 iterations of 24 steps
     takeoff_assist=0.5,
     takeoff_assist_steps=800 * 24,  # gone after 800 iterations
-    reward_weights_at=1000 * 24,  # second stage from iteration 1000: the tracking weights of flight_authors_track
-    reward_weights={"lin_vel_tracking": 3.0, "ang_vel_tracking": 1.5},
+    reward_stages=(
+        # stage 2 from iteration 1000: the tracking weights of flight_authors_track
+        (1000 * 24, {"lin_vel_tracking": 3.0, "ang_vel_tracking": 1.5}),
+        # stage 3 from iteration 1500: + the linear progress terms of flight_authors_progress
+        (1500 * 24, {"lin_vel_progress": 1.5, "yaw_progress": 2.0}),
+    ),
 )
 """Schedules of the ``omni`` stage (``omninet_gym.curriculum``)."""
 

@@ -70,6 +70,8 @@ class AlgorithmCfg:
     """Weight of the value loss inside L_policy."""
     entropy_coef: float = 0.01
     """Weight of the entropy bonus inside L_policy."""
+    entropy_coef_stages: list[tuple[int, float]] = field(default_factory=list)
+    """Later training stages: (learning iteration, entropy weight from that iteration on), in increasing order."""
     learning_rate: float = 1.0e-3
     """Initial Adam learning rate (adapted by the KL schedule)."""
     max_grad_norm: float = 1.0
@@ -105,6 +107,9 @@ class TrainCfg:
     """Parallel envs (per rank under torchrun)."""
     max_iterations: int = 5000
     """PPO iterations to run in this invocation (paper: 5000 "episodes")."""
+    chain_total: bool = False
+    """``max_iterations`` is the whole chain's length: a ``--resume`` without ``--max-iterations`` runs only what
+    is left of it (up to iteration ``max_iterations - 1``)."""
     num_steps_per_env: int = 24
     """Rollout length per iteration (docs/sources.md §S7)."""
     save_interval: int = 50
@@ -238,7 +243,11 @@ def _omni() -> TrainCfg:
     # estimator frame. The schedules run by themselves over the iterations; --resume continues them.
     cfg = _cpu()
     cfg.preset = "omni"
-    cfg.max_iterations = 1500
+    cfg.max_iterations = 2500
+    cfg.chain_total = True
+    # stage 3 (from iteration 1500, with the env's progress terms): a smaller entropy bonus; at 0.01 the action
+    # std had grown from 0.3 to 1.0 by iteration 1500
+    cfg.algorithm.entropy_coef_stages = [(1500, 0.0025)]
     cfg.save_interval = 25
     cfg.init_policy = "shipped"
     cfg.critic_warmup_iterations = 20

@@ -316,6 +316,8 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
         unwrapped = getattr(env, "unwrapped", env)
         if resume is not None and hasattr(unwrapped, "set_training_step"):  # schedules continue where they stopped
             unwrapped.set_training_step(runner.current_learning_iteration * cfg.num_steps_per_env)
+        if resume is not None and cfg.chain_total and args.max_iterations is None:  # the rest of the chain
+            cfg.max_iterations = max(0, cfg.max_iterations - runner.current_learning_iteration)
         init = None
         if cfg.init_policy and resume is None:
             init = start_from_policy(runner, cfg)

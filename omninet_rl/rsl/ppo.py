@@ -42,7 +42,7 @@ class EstimatorPPO(PPO):
     actor: EstimatorActorModel
 
     def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
-                 fused_optimizer: bool = False, **kwargs: Any) -> None:
+                 fused_optimizer: bool = False, entropy_coef_stages: Any = (), **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
         if kwargs.get("rnd_cfg") or kwargs.get("symmetry_cfg"):
@@ -64,6 +64,19 @@ class EstimatorPPO(PPO):
             self.optimizer = torch.optim.Adam(params, lr=self.learning_rate, fused=True)
         self.critic_warmup_updates = 0
         """Updates left that train only the value function (a critic fitted to a policy loaded without one)."""
+        self.entropy_coef_stages = sorted((int(it), float(c)) for it, c in entropy_coef_stages)
+        """(learning iteration, entropy weight from it on); the runner keeps :attr:`iteration` current."""
+        self.base_entropy_coef = float(self.entropy_coef)
+        self.iteration = 0
+        """Learning iteration of the next :meth:`update` (set by the runner, advanced by every update)."""
+
+    def scheduled_entropy_coef(self, iteration: int) -> float:
+        """The entropy weight ``entropy_coef_stages`` gives at ``iteration`` (the configured one before them)."""
+        coef = self.base_entropy_coef
+        for at, value in self.entropy_coef_stages:
+            if iteration >= at:
+                coef = value
+        return coef
 
     def set_policy_std(self, std: float) -> None:
         """Set the Gaussian policy's std (every action dimension)."""
@@ -158,6 +171,7 @@ class EstimatorPPO(PPO):
     def update(self) -> dict[str, float]:
         """Epochs x mini-batches of β-weighted PPO steps; returns the mean of every loss term."""
         sums: dict[str, float] = {}
+        self.entropy_coef = self.scheduled_entropy_coef(self.iteration)
         generator = self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)
         for batch in generator:
             loss, stats = self.compute_loss(batch)
@@ -177,5 +191,6 @@ class EstimatorPPO(PPO):
 
         num_updates = self.num_learning_epochs * self.num_mini_batches
         self.critic_warmup_updates = max(0, self.critic_warmup_updates - 1)
+        self.iteration += 1
         self.storage.clear()
         return {key: value / num_updates for key, value in sums.items()}

@@ -138,6 +138,7 @@ class OmniNetRunner(OnPolicyRunner):
         """
         if num_learning_iterations <= 0:
             return
+        self.alg.iteration = self.current_learning_iteration  # staged hyper-parameters follow the iteration
         try:
             super().learn(num_learning_iterations, init_at_random_ep_len)
         finally:

@@ -205,9 +205,37 @@ def test_training_schedules_follow_the_step_counter():
     env = make_env("jump", "go2", num_envs=2, commands="omni", rewards="flight_authors")
     lin = env.reward_manager.terms["lin_vel_tracking"]
     assert lin.weight == 1.0
-    env.set_training_step(c.reward_weights_at - 2)  # the next step counts as reward_weights_at - 1
+    (stage2, _), (stage3, _) = c.reward_stages
+    yaw = env.reward_manager.terms["yaw_progress"]  # a later stage's term, kept at weight 0 until its stage
+    assert yaw.weight == 0.0
+    env.set_training_step(stage2 - 2)  # the next step counts as stage2 - 1
     env.step(torch.zeros(2, 12))
     assert lin.weight == 1.0 and env.commands.scale == 1.0
     env.step(torch.zeros(2, 12))
     assert lin.weight == 3.0 and env.reward_manager.terms["ang_vel_tracking"].weight == 1.5
     assert env.cfg.rewards.lin_vel_tracking.weight == 1.0  # the config is untouched
+    assert yaw.weight == 0.0 and float(env.reward_manager.last_terms["yaw_progress"].abs().sum()) == 0.0
+    env.set_training_step(stage3 - 1)
+    env.step(torch.zeros(2, 12))
+    assert yaw.weight == 2.0 and env.reward_manager.terms["lin_vel_progress"].weight == 1.5
+    assert lin.weight == 3.0  # stage 2's weights stay
+
+
+def test_progress_terms_pay_linearly_in_the_commanded_sense():
+    """lin_vel_progress / yaw_progress: the fraction of the commanded speed / yaw rate reached in the commanded
+    direction, clipped to [0, 1], zero for (near-)zero commands."""
+    from omninet_gym import rewards as R
+
+    env = make_env("jump", "go2", num_envs=4)
+    env.reset()
+    cmd = torch.tensor([[2.0, 0.0, 2.0, 0.5], [0.0, -1.0, -3.0, 0.5], [1.0, 0.0, 1.0, 0.5], [0.0, 0.0, 0.0, 0.5]])
+    env.commands.command[:] = cmd
+    yaw = env.state.yaw.clone()
+    c, s = torch.cos(yaw), torch.sin(yaw)
+    # heading-frame velocities (0.8, 0), (0, -0.25), (-1, 0), (1, 0) written in the world frame
+    v_h = torch.tensor([[0.8, 0.0], [0.0, -0.25], [-1.0, 0.0], [1.0, 0.0]])
+    env.state.base_lin_vel_w[:, 0] = c * v_h[:, 0] - s * v_h[:, 1]
+    env.state.base_lin_vel_w[:, 1] = s * v_h[:, 0] + c * v_h[:, 1]
+    env.state.base_ang_vel_b[:, 2] = torch.tensor([0.5, -6.0, -1.0, 1.0])
+    assert R.lin_vel_progress(env).tolist() == pytest.approx([0.4, 0.25, 0.0, 0.0], abs=1e-5)
+    assert R.yaw_progress(env).tolist() == pytest.approx([0.25, 1.0, 0.0, 0.0], abs=1e-6)

@@ -53,3 +53,18 @@ def test_foreign_files_are_refused(tmp_path, one_thread):
     bad.write_bytes(b"not an onnx file")
     with pytest.raises(PolicyError, match="not a readable ONNX file"):
         init_from_onnx(runner, bad, 0.3, 1e-4)
+
+
+def test_entropy_stages_follow_the_learning_iteration(one_thread):
+    """``AlgorithmCfg.entropy_coef_stages``: the configured weight before the first stage, each stage's from its
+    iteration on; the update uses the weight of the iteration it trains (the runner sets it, a resume included)."""
+    runner = make_runner(small_cfg(num_envs=8, entropy_coef_stages=[(3, 0.002), (5, 0.0)]))
+    alg = runner.alg
+    assert [alg.scheduled_entropy_coef(i) for i in (0, 2, 3, 4, 5, 99)] == [0.01, 0.01, 0.002, 0.002, 0.0, 0.0]
+    alg.iteration = 2
+    fill_rollout(runner)
+    alg.update()
+    assert alg.entropy_coef == 0.01 and alg.iteration == 3
+    fill_rollout(runner)
+    alg.update()
+    assert alg.entropy_coef == 0.002 and alg.iteration == 4

@@ -117,6 +117,34 @@ def test_run_then_resume_latest(train, tmp_path, one_thread):
     assert json.loads((run2 / "exported" / "policy.json").read_text())["network"]["iteration"] == 1
 
 
+def test_a_chain_preset_resumes_to_its_end(train, tmp_path, one_thread, monkeypatch):
+    """``chain_total``: the preset's max_iterations is the whole chain, so a --resume without --max-iterations
+    runs only what is left of it (an explicit --max-iterations still means this many more)."""
+    from omninet_rl import train_cli
+    from omninet_rl.config import make_train_cfg
+
+    assert make_train_cfg("omni").chain_total and not make_train_cfg("cpu").chain_total
+    argv = ["--num-envs", "4", "--device", "cpu", "--seed", "3"]
+    with contextlib.redirect_stdout(io.StringIO()):
+        run1 = train.main([*argv, "--max-iterations", "2"], log_root=tmp_path, env_factory=make_dummy_env)
+    assert run1 is not None
+    real = train_cli.resolve_cfg
+
+    def chain_of_four(args):  # a 4-iteration chain preset
+        cfg = real(args)
+        cfg.chain_total = True
+        if args.max_iterations is None:
+            cfg.max_iterations = 4
+        return cfg
+
+    monkeypatch.setattr(train_cli, "resolve_cfg", chain_of_four)
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        run2 = train_cli.main([*argv, "--resume", str(run1 / "model_1.pt")], log_root=tmp_path,
+                              env_factory=make_dummy_env)
+    assert "iterations 2..3" in out.getvalue()
+    assert run2 is not None and [p.name for p in list_checkpoints(run2)][-1] == "model_3.pt"
+
+
 def test_resume_errors_are_clear(train, tmp_path):
     with pytest.raises(SystemExit, match="no checkpoint"):
         train.main(["--device", "cpu", "--resume", "latest"], log_root=tmp_path, env_factory=make_dummy_env)
