@@ -151,8 +151,8 @@ class TrotRewardsCfg:
 
     lin_vel_tracking: RewardTerm = term(R.lin_vel_tracking, 2.0)
     """Authors' walking value (config comment: "2 just for walking")."""
-    ang_vel_tracking: RewardTerm = term(R.ang_vel_tracking, 1.0)
-    """Authors' walking value."""
+    ang_vel_tracking: RewardTerm = term(R.ang_vel_tracking, 2.0)
+    """Twice the authors' walking value 1.0, at which a trot policy turned at a third of the commanded rate."""
     orientation: RewardTerm = term(R.orientation, -0.8)
     joint_angle_landing: RewardTerm = term(R.joint_angle_landing, -0.12)
     """Stay near the nominal pose while on the ground."""

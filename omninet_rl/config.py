@@ -21,7 +21,7 @@ checks the two agree)."""
 ROBOTS: tuple[str, ...] = tuple(ROBOT_SPECS)
 """Robot names: the specs of ``omninet_robots``."""
 LOGGERS = ("tensorboard", "wandb")
-PRESETS = ("paper", "cpu", "omni")
+PRESETS = ("paper", "cpu", "omni", "trot")
 
 ALGORITHM_CLASS = "omninet_rl.adapter:EstimatorPPO"
 ACTOR_CLASS = "omninet_rl.adapter:EstimatorActorModel"
@@ -100,7 +100,7 @@ class TrainCfg:
     robot: str = "go2"
     """Env robot: "go2" or "aliengo"."""
     preset: str = "paper"
-    """Name of the preset these values came from ("paper" or "cpu"); informational once resolved."""
+    """Name of the preset these values came from (one of ``PRESETS``); informational once resolved."""
     obs_variant: str = "ours"
     """Actor input of paper Fig. 9: "ours" | "no-vel" | "only-vel" | "pure-ppo"."""
     num_envs: int = 4096
@@ -155,6 +155,8 @@ class TrainCfg:
         for name, valid in checks.items():
             if getattr(self, name) not in valid:
                 raise ValueError(f"unknown {name} {getattr(self, name)!r}; valid: {list(valid)}")
+        if self.preset == "trot" and self.task != "trot":
+            raise ValueError(f"preset 'trot' trains the trot task, got task {self.task!r} (use --task trot)")
         if self.obs_variant not in OBS_VARIANTS:
             raise ValueError(f"unknown obs_variant {self.obs_variant!r}; valid: {list(OBS_VARIANTS)}")
         for name in ("num_envs", "num_steps_per_env", "save_interval"):
@@ -201,7 +203,8 @@ class TrainCfg:
                 "estimator": ["history"],  # o_t^H, 20 x 46 = 920
                 "estimator_target": ["estimator_target"],  # ground truth P_CoM, H_feet, v (10)
             },
-            "algorithm": {"class_name": ALGORITHM_CLASS, **dataclasses.asdict(alg)},
+            "algorithm": {"class_name": ALGORITHM_CLASS, **dataclasses.asdict(alg),
+                          "entropy_coef_stages": [[int(it), float(c)] for it, c in alg.entropy_coef_stages]},
             "actor": {
                 "class_name": ACTOR_CLASS,
                 "hidden_dims": list(net.actor_hidden_dims),
@@ -256,9 +259,23 @@ def _omni() -> TrainCfg:
     return cfg
 
 
+def _trot() -> TrainCfg:
+    # The trot partner on a CPU (docs/training.md "Trot"): the cpu preset's update at 512 envs (a trot needs fewer
+    # samples per iteration than a jump), estimator x, y over the history window; with --init-policy a critic
+    # warm-up first. The task stays a flag: python train.py --task trot --preset trot.
+    cfg = _cpu()
+    cfg.preset = "trot"
+    cfg.task = "trot"
+    cfg.num_envs = 512
+    cfg.max_iterations = 1500
+    cfg.critic_warmup_iterations = 20
+    cfg.env_overrides = {"estimator_xy": "window"}
+    return cfg
+
+
 def make_train_cfg(preset: str = "paper", **overrides: Any) -> TrainCfg:
     """A preset with top-level field overrides applied (``None`` values are ignored), validated."""
-    makers = {"paper": _paper, "cpu": _cpu, "omni": _omni}
+    makers = {"paper": _paper, "cpu": _cpu, "omni": _omni, "trot": _trot}
     if preset not in makers:
         raise ValueError(f"unknown preset {preset!r}; valid: {list(makers)}")
     cfg = makers[preset]()

@@ -3,6 +3,8 @@
     python train.py --task jump --robot go2                        # preset "cpu" on CPU, "paper" on CUDA
     python train.py --task jump --num-envs 64 --max-iterations 3   # smoke run
     python train.py --task jump --resume latest                    # continue the newest jump-go2 run
+    python train.py --task jump --preset omni                      # the omnidirectional chain (docs/training.md)
+    python train.py --task trot --preset trot                      # the trot partner
     torchrun --nproc_per_node=4 train.py --task jump --device cuda # multi-GPU (rsl-rl's own NCCL support)
     torchrun --nproc_per_node=2 train.py --task jump --device cpu  # the same all-reduce path on CPU processes (gloo)
 
@@ -106,7 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "default 'omninet')")
     p.add_argument("--preset", choices=PRESETS, default=None,
                    help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/learner.md), "
-                   "bf16 update (default: cpu on a CPU device, paper on CUDA)")
+                   "bf16 update; omni: the omnidirectional jump chain from the shipped jump policy; trot: the trot "
+                   "partner (--task trot) (default: cpu on a CPU device, paper on CUDA)")
     p.add_argument("--rewards", default=None, choices=list(REWARD_PRESETS), metavar="PRESET",
                    help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks; default: paper for "
                         "jump, trot for trot; the shipped jump policies use flight_authors)")

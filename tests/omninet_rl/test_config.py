@@ -14,6 +14,15 @@ def test_presets():
     assert (cpu.num_envs, cpu.algorithm.use_mixed_precision) == (1024, True)
     assert paper.algorithm.estimator_beta == 0.5 and paper.num_steps_per_env == 24
     assert make_train_cfg("cpu", num_envs=64, seed=None).num_envs == 64  # None keeps the preset value
+    omni, trot = make_train_cfg("omni"), make_train_cfg("trot")
+    assert omni.chain_total and omni.max_iterations == 2500 and omni.algorithm.entropy_coef_stages
+    assert (trot.task, trot.num_envs, trot.critic_warmup_iterations) == ("trot", 512, 20)
+    with pytest.raises(ValueError, match="use --task trot"):
+        make_train_cfg("trot", task="jump")
+    for cfg in (omni, trot):  # the rsl-rl dict and the YAML dump stay plain data
+        d = cfg.to_rsl_rl()
+        assert yaml.safe_load(yaml.safe_dump(d)) == d
+        assert TrainCfg.from_dict(yaml.safe_load(yaml.safe_dump(cfg.to_dict()))).to_rsl_rl() == d
 
 
 def test_rsl_rl_dict_is_the_paper_architecture():
