@@ -182,8 +182,13 @@ def start_from_policy(runner: Any, cfg: TrainCfg) -> dict:
 
     spec = cfg.init_policy
     path = find_shipped(cfg.robot, cfg.task) if spec == "shipped" else Path(str(spec))
-    if path is None:
-        raise SystemExit(f"error: --init-policy shipped: no shipped {cfg.task} policy for {cfg.robot}")
+    if path is None:  # a robot without its own policy starts from another robot's (the obs and actions match)
+        others = [(r, p) for r in ROBOTS if r != cfg.robot and (p := find_shipped(r, cfg.task)) is not None]
+        if not others:
+            raise SystemExit(f"error: --init-policy shipped: no shipped {cfg.task} policy for {cfg.robot}")
+        donor, path = others[0]
+        print(f"[omninet] no shipped {cfg.task} policy for {cfg.robot}: starting from {donor}'s (a cross-robot "
+              "start; actions are offsets from each robot's own default pose)", flush=True)
     try:
         summary = init_from_onnx(runner, path, cfg.init_policy_std, cfg.init_policy_learning_rate)
     except PolicyError as e:
