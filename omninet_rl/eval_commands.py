@@ -154,6 +154,21 @@ SCRIPTS: dict[str, tuple[Segment, ...]] = {
     "side": (_seg("stand", 1.0), _seg("side jump", 3.0, vy=0.5, height=0.55), _seg("stand", 1.0)),
     "yaw270": (_seg("stand", 1.0), _seg("270 deg yaw jump", 1.2, yaw_rate=YAW_270_RATE, height=0.62),
                _seg("stand", 2.0)),
+    "paper": (  # the paper's demo (Sec. III-D, Fig. 8): stand, trot, up jump, forward, side and turning jumps, trot
+        _seg("stand", 1.5),
+        _seg("trot", 2.0, vx=0.6),
+        _seg("stand", 1.0),
+        _seg("up jump 0.66", 2.0, height=0.66),
+        _seg("stand", 1.5),
+        _seg("forward jump", 2.0, vx=1.5, height=0.55),
+        _seg("stand", 1.0),
+        _seg("side jump", 2.0, vy=0.6, height=0.55),
+        _seg("stand", 1.0),
+        _seg("yaw-turning jump", 2.0, yaw_rate=3.0, height=0.55),
+        _seg("stand", 1.0),
+        _seg("trot", 2.0, vx=0.6),
+        _seg("stand", 1.0),
+    ),
     "walk-jump": (
         _seg("trot", 2.0, vx=0.5),
         _seg("walking jump", 1.0, vx=0.5, height=0.60),
@@ -163,7 +178,8 @@ SCRIPTS: dict[str, tuple[Segment, ...]] = {
         _seg("stand", 1.0),
     ),
 }
-"""Built-in ``--script`` sequences (stand, forward, side and 270 deg yaw jumps; Fig. 8's walk-jump)."""
+"""Built-in ``--script`` sequences (stand, forward, side and 270 deg yaw jumps; the paper's demo; Fig. 8's
+walk-jump)."""
 
 
 def load_script(spec: str) -> tuple[Segment, ...]:

@@ -34,9 +34,11 @@ from .controller import ControlLoop, DirectLoop, SwitchCfg
 from .eval_commands import (
     COMMAND_COLUMNS,
     DEFAULT_COMMANDS,
+    SCRIPTS,
     CommandChecker,
     EvalCommand,
     default_ranges,
+    load_script,
     parse_commands,
 )
 from .metrics import (
@@ -284,6 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trot-policy", default=None, metavar="X.onnx", help="trot policy for --controller")
     p.add_argument("--trot-checkpoint", default=None, metavar="PATH|latest", help="trot checkpoint for --controller")
     p.add_argument("--log-root", default="logs", metavar="DIR", help="where --checkpoint latest looks (logs)")
+    p.add_argument("--script", default=None, metavar="NAME|FILE.json",
+                   help="score a timed command script instead of --commands (built-in: "
+                        f"{', '.join(SCRIPTS)}; omninet_rl.script_eval): K trials of the whole sequence")
     add_eval_args(p)
     # the names mjlab / Isaac Lab users type: --seed = --eval-seed, --num-envs = --trials (one robot per trial)
     p.add_argument("--seed", dest="eval_seed", type=int, default=argparse.SUPPRESS, help="same as --eval-seed")
@@ -309,11 +314,28 @@ def main(argv: list[str] | None = None) -> int:
                               policy=args.trot_policy, log_root=args.log_root)
         cfg = EvalCfg.from_args(args)
         out = Path(args.out) if args.out else default_out(args.task, args.robot)
+        if args.script is not None:
+            return _score_script(args.script, agent, args, cfg, out, trot)
         evaluate(agent, args.task, args.robot, commands, cfg, out, trot_agent=trot)
     except (PolicyError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(f"[eval] wrote {out / 'eval.json'} and {out / 'eval.md'}")
+    return 0
+
+
+def _score_script(name: str, agent: Agent, args: argparse.Namespace, cfg: EvalCfg, out: Path,
+                  trot: Agent | None) -> int:
+    from .script_eval import evaluate_script, markdown_script_report
+
+    report = evaluate_script(agent, load_script(name), args.task, args.robot, cfg, cfg.seed, trot_agent=trot)
+    report["meta"] = {"script": name, "policy": agent.name, "trot_policy": trot.name if trot else None,
+                      "eval": dataclasses.asdict(cfg), "env_seed": cfg.seed}
+    out.mkdir(parents=True, exist_ok=True)
+    text = markdown_script_report(name, report)
+    (out / "script.json").write_text(json.dumps(_nan_to_none(report), indent=2) + "\n")
+    (out / "script.md").write_text(text)
+    print(text + f"[eval] wrote {out / 'script.json'} and {out / 'script.md'}")
     return 0
 
 
