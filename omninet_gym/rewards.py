@@ -140,6 +140,14 @@ def stand_still(env: OmniJumpEnv) -> torch.Tensor:
     return (env.state.joint_pos - env.default_joint_pos).abs().sum(dim=1) * idle
 
 
+def stand_quiet(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
+    """Share of feet off the ground plus v_z^2, on stand commands only (no jump, no motion commanded): a jump
+    policy's stand command is otherwise free to bob and step (shaping option, not in Table I)."""
+    stand = ~env.commands.is_jump & (env.commands.command[:, :3].abs().sum(dim=1) < min_command)
+    lifted = 1.0 - env.jump.contact.float().mean(dim=1)
+    return (lifted + env.state.base_lin_vel_w[:, 2] ** 2) * stand
+
+
 def base_height(env: OmniJumpEnv, target: float = 0.32) -> torch.Tensor:
     """(z - target)^2: keep the trot's base height."""
     return (env.state.base_height - target) ** 2

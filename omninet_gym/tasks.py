@@ -135,6 +135,8 @@ class FlightAuthorsProgressJumpRewardsCfg(FlightAuthorsTrackJumpRewardsCfg):
     """Shaping: planar velocity along the command / commanded speed, in [0, 1]."""
     yaw_progress: RewardTerm = term(R.yaw_progress, 2.0)
     """Shaping: yaw rate in the commanded sense / commanded rate, in [0, 1]."""
+    stand_quiet: RewardTerm = term(R.stand_quiet, -1.0)
+    """Shaping: share of feet in the air + v_z^2 on stand commands (a quiet stand)."""
 
 
 @dataclass
@@ -223,8 +225,8 @@ OMNI_CURRICULUM = CurriculumCfg(
     reward_stages=(
         # stage 2 from iteration 1000: the tracking weights of flight_authors_track
         (1000 * 24, {"lin_vel_tracking": 3.0, "ang_vel_tracking": 1.5}),
-        # stage 3 from iteration 1500: + the linear progress terms of flight_authors_progress
-        (1500 * 24, {"lin_vel_progress": 1.5, "yaw_progress": 2.0}),
+        # stage 3 from iteration 1500: + the linear progress terms and the quiet stand of flight_authors_progress
+        (1500 * 24, {"lin_vel_progress": 1.5, "yaw_progress": 2.0, "stand_quiet": -1.0}),
     ),
 )
 """Schedules of the ``omni`` stage (``omninet_gym.curriculum``)."""

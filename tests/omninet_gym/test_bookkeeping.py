@@ -218,6 +218,7 @@ def test_training_schedules_follow_the_step_counter():
     env.set_training_step(stage3 - 1)
     env.step(torch.zeros(2, 12))
     assert yaw.weight == 2.0 and env.reward_manager.terms["lin_vel_progress"].weight == 1.5
+    assert env.reward_manager.terms["stand_quiet"].weight == -1.0
     assert lin.weight == 3.0  # stage 2's weights stay
 
 
@@ -239,3 +240,14 @@ def test_progress_terms_pay_linearly_in_the_commanded_sense():
     env.state.base_ang_vel_b[:, 2] = torch.tensor([0.5, -6.0, -1.0, 1.0])
     assert R.lin_vel_progress(env).tolist() == pytest.approx([0.4, 0.25, 0.0, 0.0], abs=1e-5)
     assert R.yaw_progress(env).tolist() == pytest.approx([0.25, 1.0, 0.0, 0.0], abs=1e-6)
+
+
+def test_stand_quiet_counts_lifted_feet_and_bobbing_on_stand_commands_only():
+    from omninet_gym import rewards as R
+
+    env = make_env("jump", "go2", num_envs=3)
+    env.reset()
+    env.commands.command[:] = torch.tensor([[0.0, 0.0, 0.0, 0.32], [0.0, 0.0, 0.0, 0.55], [0.5, 0.0, 0.0, 0.32]])
+    env.jump.contact[:] = torch.tensor([True, False, True, True])  # one foot lifted
+    env.state.base_lin_vel_w[:, 2] = 0.5
+    assert R.stand_quiet(env).tolist() == pytest.approx([0.25 + 0.25, 0.0, 0.0])
