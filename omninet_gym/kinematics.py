@@ -23,7 +23,7 @@ import numpy as np
 import pytorch_kinematics as pk
 import pytorch_kinematics.mjcf as pk_mjcf
 import torch
-from omninet_robots import FOOT_NAMES, JOINT_NAMES, LEGS, RobotSpec
+from omninet_robots import FOOT_NAMES, GO2, JOINT_NAMES, LEGS, RobotSpec, get_robot
 
 Vec3 = tuple[float, float, float]
 """A body-frame point (x, y, z) [m]."""
@@ -319,35 +319,24 @@ class LegKinematics:
 class IKTargetsCfg:
     """Body-frame foot positions whose IK gives the paper's aerial / pre-landing / landing joint targets.
 
-    Each is (left-front, left-rear) foot (x, y, z) [m]; right legs mirror y. Defaults are Go2's
-    (``docs/sources.md`` §S5, §S11 #4); :meth:`for_robot` gives Aliengo's.
+    Each is (left-front, left-rear) foot (x, y, z) [m]; right legs mirror y. The defaults are Go2's
+    (``docs/sources.md`` §S5, §S11 #4); :meth:`for_robot` gives any robot's from its spec (``robots/<robot>/robot.py``).
     """
 
-    aerial: FeetXYZ = ((0.201, 0.144, -0.146), (-0.279, 0.144, -0.146))
+    aerial: FeetXYZ = GO2.aerial_feet
     """Tucked feet in flight: docs/sources.md §S5 row A (authors' ``_reward_tracking_air_angle``)."""
-    pre_landing: FeetXYZ = ((0.194, 0.156, -0.316), (-0.193, 0.156, -0.316))
+    pre_landing: FeetXYZ = GO2.pre_landing_feet
     """Extended stance feet before touch-down: docs/sources.md §S5 row D (authors' ``rel_foot_pos``)."""
     landing: FeetXYZ | None = None
     """None: use the default pose q^ (docs/sources.md §S11 #4), which is what the authors' stance terms pull to."""
-    hip_override: float | None = 0.04
+    hip_override: float | None = GO2.ik_hip_angle
     """Constant hip angle (left +, right -) replacing the IK hip, as the authors did (docs/sources.md §S5)."""
 
     @classmethod
     def for_robot(cls, name: str) -> IKTargetsCfg:
-        """Defaults for ``"go2"`` or ``"aliengo"``."""
-        name = name.lower()
-        if name == "go2":
-            return cls()
-        if name == "aliengo":
-            return cls(
-                # Go2 row A relative to the thigh joint, scaled by the leg length ratio 0.25/0.213, put back on
-                # Aliengo's thigh joints (the authors give no Aliengo flight target)
-                aerial=((0.249, 0.136, -0.171), (-0.340, 0.136, -0.171)),
-                # Aliengo stance rel_foot_pos (docs/sources.md §S5; = FK of the Aliengo default pose)
-                pre_landing=((0.239, 0.154, -0.305), (-0.301, 0.154, -0.299)),
-                hip_override=0.06,  # authors' IK comment "go2: 4, aliengo: 6" (docs/sources.md §S5)
-            )
-        raise ValueError(f"no IK target defaults for robot {name!r}; valid: 'go2', 'aliengo'")
+        """The targets a robot's spec declares (``"go2"``, ``"aliengo"``)."""
+        spec = get_robot(name)
+        return cls(aerial=spec.aerial_feet, pre_landing=spec.pre_landing_feet, hip_override=spec.ik_hip_angle)
 
 
 @functools.lru_cache(maxsize=8)

@@ -78,6 +78,13 @@ class RobotSpec:
     """Overall body length [m] used to normalise jump length (paper Table III)."""
     total_mass: float
     """Total mass [kg] of the published model, checked by the tests."""
+    aerial_feet: tuple[tuple[float, float, float], tuple[float, float, float]]
+    """Body-frame (left-front, left-rear) foot positions [m] of the paper's aerial (tucked) pose target; right
+    legs mirror y. The IK of ``omninet_gym.kinematics`` turns them into joint targets."""
+    pre_landing_feet: tuple[tuple[float, float, float], tuple[float, float, float]]
+    """Body-frame (left-front, left-rear) foot positions [m] of the pre-landing (extended stance) pose target."""
+    ik_hip_angle: float
+    """Hip angle [rad] (left +, right -) the pose targets use instead of the IK's own (the authors' choice)."""
 
     @property
     def model_dir(self) -> Path:

@@ -14,4 +14,8 @@ GO2 = RobotSpec(
     foot_radius=0.022,
     body_length=0.70,  # Unitree's published L x W x H 0.70 x 0.31 x 0.40 m
     total_mass=15.019,
+    # IK pose targets (docs/sources.md §S5): row A (the authors' tucked flight feet), row D (their stance feet)
+    aerial_feet=((0.201, 0.144, -0.146), (-0.279, 0.144, -0.146)),
+    pre_landing_feet=((0.194, 0.156, -0.316), (-0.193, 0.156, -0.316)),
+    ik_hip_angle=0.04,  # authors' IK comment "go2: 4, aliengo: 6" (x 0.01 rad)
 )
