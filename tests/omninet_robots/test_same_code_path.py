@@ -7,11 +7,11 @@ import contextlib
 
 import pytest
 import torch
+from omninet_robots import ROBOTS
 
 import omninet_gym
 from omninet_gym import make_env
 from omninet_gym.kinematics import IKTargetsCfg
-from omninet_robots import ROBOTS
 
 
 @pytest.mark.parametrize("robot", sorted(ROBOTS))
