@@ -271,9 +271,9 @@ as extrapolation (``omninet_rl.evaluate.CommandChecker``) instead."""
 
 
 def make_eval_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False, terminations: str = "paper",
-                  motor: str = "dcmotor") -> EnvCfg:
+                  motor: str = "dcmotor", roughness: float | None = None) -> EnvCfg:
     """The evaluation / play preset: the play config (long episodes, no command resampling) with wide command
-    ranges, and optionally the training randomisation."""
+    ranges, and optionally the training randomisation; ``roughness`` [m] overrides the rough terrain's."""
     cfg = make_cfg(task, robot, play=True)
     cfg.motor = motor
     if randomize:
@@ -283,6 +283,10 @@ def make_eval_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool 
     c.yaw_rate, c.height = WIDE_COMMAND_RANGES["yaw_rate"], WIDE_COMMAND_RANGES["height"]
     c.height_levels = None
     cfg.terrain = dataclasses.replace(cfg.terrain, type=terrain)
+    if roughness is not None:
+        if roughness < 0:
+            raise ValueError(f"roughness must be >= 0 m, got {roughness}")
+        cfg.terrain.roughness = float(roughness)
     return with_terminations(cfg, terminations)
 
 

@@ -74,6 +74,8 @@ class EvalCfg:
     """Apply the training domain randomisation (Table II) and initial-state noise, so trials differ."""
     terrain: str = "flat"
     """``flat`` or ``rough``."""
+    roughness: float | None = None
+    """Peak-to-peak bump height [m] of the rough terrain (None: the env's, 0.04)."""
     device: str = "cpu"
     """Torch device of the evaluation env (policies run on the CPU; observations and actions are moved)."""
     motor: str = "dcmotor"
@@ -95,17 +97,19 @@ class EvalCfg:
         """From the flags of :func:`add_eval_args` (plus ``--terrain`` and ``--controller``)."""
         return cls(trials=args.trials, duration_s=args.duration, seed=args.eval_seed, randomize=not args.no_randomize,
                    terrain=args.terrain, controller=args.controller, plots=not args.no_plots,
-                   terminations=args.terminations, motor=args.motor, device=args.device)
+                   terminations=args.terminations, motor=args.motor, device=args.device,
+                   roughness=getattr(args, "roughness", None))
 
 
 
 
 def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False,
-                 terminations: str = "paper", motor: str = "dcmotor") -> Any:
+                 terminations: str = "paper", motor: str = "dcmotor", roughness: float | None = None) -> Any:
     """The evaluation env preset (``omninet_gym.tasks.make_eval_cfg``)."""
     from omninet_gym.tasks import make_eval_cfg
 
-    return make_eval_cfg(task, robot, terrain=terrain, randomize=randomize, terminations=terminations, motor=motor)
+    return make_eval_cfg(task, robot, terrain=terrain, randomize=randomize, terminations=terminations, motor=motor,
+                         roughness=roughness)
 
 
 # -- running ------------------------------------------------------------------------------------------------
@@ -126,7 +130,8 @@ def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: 
     from omninet_gym import make_env
 
     env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed, device=cfg.device,
-                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations, cfg.motor))
+                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations, cfg.motor,
+                                    cfg.roughness))
     try:
         require_compatible(agent, env.deployment_info(), task)
         if trot_agent is not None:
@@ -282,6 +287,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--task", default="jump", choices=("jump", "trot"))
     p.add_argument("--robot", default="go2", choices=("go2", "aliengo"))
     p.add_argument("--terrain", default="flat", choices=("flat", "rough"))
+    p.add_argument("--roughness", type=float, default=None, metavar="M",
+                   help="peak-to-peak bump height [m] of --terrain rough (default 0.04)")
     p.add_argument("--controller", action="store_true", help="run the trials through the switching controller")
     p.add_argument("--trot-policy", default=None, metavar="X.onnx", help="trot policy for --controller")
     p.add_argument("--trot-checkpoint", default=None, metavar="PATH|latest", help="trot checkpoint for --controller")

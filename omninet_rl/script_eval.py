@@ -114,7 +114,8 @@ def evaluate_script(agent: Any, script: tuple[Segment, ...], task: str, robot: s
     from .policy import require_compatible
 
     env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed, device=cfg.device,
-                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations, cfg.motor))
+                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations, cfg.motor,
+                                    cfg.roughness))
     try:
         require_compatible(agent, env.deployment_info(), task)
         if trot_agent is not None:

@@ -126,6 +126,13 @@ def test_eval_env_cfg_never_clips_and_keeps_defaults():
     cfg = ev.eval_env_cfg("jump", "go2", randomize=True)
     assert cfg.commands.yaw_rate[1] >= 10 and cfg.randomization.payload
     assert make_cfg("jump", "go2").commands.yaw_rate == (-0.8, 0.8)  # the env preset is untouched
+    rough = ev.eval_env_cfg("jump", "go2", terrain="rough", roughness=0.08)
+    assert (rough.terrain.type, rough.terrain.roughness, rough.terrain.flat_radius) == ("rough", 0.08, 0.0)
+    assert make_cfg("jump", "go2").terrain.roughness == 0.04
+    with pytest.raises(ValueError, match="roughness"):
+        ev.eval_env_cfg("jump", "go2", terrain="rough", roughness=-0.01)
+    args = ev.build_parser().parse_args(["--terrain", "rough", "--roughness", "0.08"])
+    assert ev.EvalCfg.from_args(args).roughness == 0.08
 
 
 def _check_report(report: dict, names: list[str]) -> None:
