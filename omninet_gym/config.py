@@ -219,6 +219,19 @@ class DomainRandCfg:
     """Initial base x, y offset U(+-value) [m] (envs do not share a world, so 0 by default)."""
     init_yaw_range: float = 0.0
     """Initial yaw U(+-value) [rad] (authors: 0)."""
+    landing_start_fraction: float = 0.0
+    """Share of resets that start as the landing of a jump (0 disables): the base raised by U(``landing_raise``),
+    falling at U(``landing_fall_speed``) with U(+-``landing_planar_speed``) planar velocity and
+    U(+-``landing_yaw_rate``) yaw rate. The trot partner trains on them: it takes over from the jump policy's
+    landings (paper III-D)."""
+    landing_raise: tuple[float, float] = (0.02, 0.12)
+    """Extra spawn height [m] of a landing start."""
+    landing_fall_speed: tuple[float, float] = (0.5, 2.5)
+    """Downward base speed [m/s] of a landing start (a 0.66 m jump lands at about 2.5 m/s)."""
+    landing_planar_speed: float = 1.0
+    """Planar base velocity U(+-value) [m/s] per axis of a landing start."""
+    landing_yaw_rate: float = 2.0
+    """Yaw rate U(+-value) [rad/s] of a landing start."""
 
 
 @dataclass

@@ -276,8 +276,8 @@ def make_eval_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool 
     ranges, and optionally the training randomisation; ``roughness`` [m] overrides the rough terrain's."""
     cfg = make_cfg(task, robot, play=True)
     cfg.motor = motor
-    if randomize:
-        cfg.randomization = make_cfg(task, robot).randomization
+    if randomize:  # the training randomisation, but every trial starts standing
+        cfg.randomization = dataclasses.replace(make_cfg(task, robot).randomization, landing_start_fraction=0.0)
     c = cfg.commands
     c.lin_vel_x, c.lin_vel_y = WIDE_COMMAND_RANGES["lin_vel_x"], WIDE_COMMAND_RANGES["lin_vel_y"]
     c.yaw_rate, c.height = WIDE_COMMAND_RANGES["yaw_rate"], WIDE_COMMAND_RANGES["height"]

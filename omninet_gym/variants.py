@@ -57,6 +57,9 @@ class Go2TrotEnvCfg(EnvCfg):
     robot: str = "go2"
     rewards: Any = field(default_factory=TrotRewardsCfg)
     commands: CommandsCfg = field(default_factory=_trot_commands)
+    randomization: DomainRandCfg = field(default_factory=lambda: DomainRandCfg(landing_start_fraction=0.3))
+    """Table II plus landing starts: 30 % of episodes begin as a jump's landing, the states the trot policy takes
+    over from in the trot <-> jump controller."""
 
 
 @dataclass

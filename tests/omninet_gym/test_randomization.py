@@ -188,3 +188,22 @@ def test_env_step_applies_each_envs_drawn_delay():
     env.backend.step(targets, env.cfg.sim.decimation, torch.tensor([0, 2]))
     torch.testing.assert_close(stepped, env.backend.state().qpos, atol=1e-9, rtol=0)
     assert (stepped[0, 7:] - stepped[1, 7:]).abs().max() > 1e-3
+
+
+def test_landing_starts_fall_from_above_and_only_in_their_share():
+    """``landing_start_fraction``: that share of resets starts raised and falling (the trot partner's hand-over
+    states); the rest start as usual; the trot task has them, its evaluation does not."""
+    from omninet_rl.evaluate import eval_env_cfg
+
+    assert make_cfg("trot", "go2").randomization.landing_start_fraction == 0.3
+    assert make_cfg("jump", "go2").randomization.landing_start_fraction == 0.0
+    assert eval_env_cfg("trot", "go2", randomize=True).randomization.landing_start_fraction == 0.0
+    cfg = make_cfg("trot", "go2")
+    cfg.randomization = dataclasses.replace(cfg.randomization, landing_start_fraction=0.5, init_base_velocity=0.0)
+    env = make_env("trot", "go2", num_envs=200, seed=3, cfg=cfg)
+    env.reset()
+    vz, h = env.state.base_lin_vel_w[:, 2], env.state.base_height
+    falling = vz < -0.3
+    assert 0.35 < falling.float().mean() < 0.65
+    assert (vz[falling] > -2.6).all() and (vz[~falling].abs() < 1e-3).all()
+    assert h[falling].mean() > h[~falling].mean() + 0.03
