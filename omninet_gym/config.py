@@ -101,8 +101,8 @@ class CurriculumCfg:
     takeoff_assist_steps: int = 0
     """Policy steps per env over which the assisted fraction falls linearly to 0 (the policy must end without it)."""
     reward_stages: tuple[tuple[int, dict[str, float]], ...] = ()
-    """Later training stages: (policy steps per env, {reward term: weight}) in increasing order; from its step on a
-    stage's weights apply on top of the earlier stages'. A term a stage names may be off (weight 0) before it."""
+    """Later training stages: (policy steps per env, {reward term: weight}); from its step on a stage's weights
+    apply on top of the earlier stages' (by step). A term a stage names may be off (weight 0) before it."""
 
 
 @dataclass

@@ -32,8 +32,8 @@ def assist_fraction(cfg: CurriculumCfg, step: int) -> float:
 def reward_weights(cfg: CurriculumCfg, step: int) -> dict[str, float]:
     """Reward weights the stages set at ``step`` (later stages override earlier ones; empty before the first)."""
     out: dict[str, float] = {}
-    for at, weights in cfg.reward_stages:
-        if at > 0 and step >= at:
+    for at, weights in sorted(cfg.reward_stages, key=lambda stage: stage[0]):
+        if step >= at:
             out.update(weights)
     return out
 

@@ -284,6 +284,8 @@ def make_eval_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool 
     c.height_levels = None
     cfg.terrain = dataclasses.replace(cfg.terrain, type=terrain)
     if roughness is not None:
+        if terrain != "rough":
+            raise ValueError(f"roughness applies to the rough terrain only, this is {terrain!r} (use terrain rough)")
         if roughness < 0:
             raise ValueError(f"roughness must be >= 0 m, got {roughness}")
         cfg.terrain.roughness = float(roughness)

@@ -84,7 +84,7 @@ def _segment_scores(kind: str, tr: dict[str, np.ndarray], jumps: list, lo: int, 
     return out
 
 
-def _switch_lags(tr: dict[str, np.ndarray]) -> tuple[list[int], list[int]]:
+def _switch_lags(tr: dict[str, np.ndarray], jump_min_height: float) -> tuple[list[int], list[int]]:
     """(steps from each true touch-down to the next jump -> stand switch, steps from each jump request to the jump
     policy running) of one trial."""
     touchdowns = np.flatnonzero(tr["touchdown"])
@@ -94,8 +94,8 @@ def _switch_lags(tr: dict[str, np.ndarray]) -> tuple[list[int], list[int]]:
         before = touchdowns[touchdowns <= s]
         if len(before):
             land.append(int(s - before[-1]))
-    jump_req = tr["user_command"][:, 3] >= 0.38
-    starts = np.flatnonzero(jump_req[1:] & ~jump_req[:-1]) + 1
+    jump_req = tr["user_command"][:, 3] >= jump_min_height
+    starts = np.flatnonzero(jump_req & ~np.concatenate([[False], jump_req[:-1]]))
     net = tr["net"]
     take = []
     for s in starts:
@@ -141,8 +141,8 @@ def evaluate_script(agent: Any, script: tuple[Segment, ...], task: str, robot: s
         fall_seg = None
         if fell:
             end = len(tr["active"])
-            fall_seg = int(np.searchsorted(source.bounds, end, side="right"))
-        land, take = _switch_lags(tr) if cfg.controller else ([], [])
+            fall_seg = min(int(np.searchsorted(source.bounds, end - 1, side="right")), len(script) - 1)
+        land, take = _switch_lags(tr, jump_min) if cfg.controller else ([], [])
         trials.append({
             "env": i, "fell": fell, "fall_segment": fall_seg,
             "segments": [_segment_scores(kinds[s], tr, jumps, bounds[s], bounds[s + 1], settle, dt)
@@ -180,7 +180,7 @@ def markdown_script_report(name: str, report: dict[str, Any]) -> str:
     if s["switches"]:
         lines += [f"jump -> stand switches: {s['switches']}, lag behind the true touch-down mean "
                   f"{s['switch_lag_s_mean']:.3f} s, max {s['switch_lag_s_max']:.3f} s; jump request -> jump policy "
-                  f"max {s['jump_takeover_s_max']} s", ""]
+                  f"max {s['jump_takeover_s_max'] or 0.0:.2f} s", ""]
     lines += ["| segment | command (vx, vy, yaw, h) | falls | result |", "|---|---|---|---|"]
     for g in report["segments"]:
         cmd = ", ".join(f"{v:g}" for v in g["command"])

@@ -83,9 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Logs: logs/<task>-<robot>/<timestamp>_<name>/ (config.yaml, TensorBoard, model_<it>.pt, exported/). "
         "Multi-GPU: torchrun --nproc_per_node=G train.py ... --device cuda (one env per rank, seed+rank).",
     )
-    p.add_argument("--task", default="jump", metavar="TASK|ID",
-                   help="jump (paper) or trot (the gait-switch partner), or a registered id such as OmniJump-Go2-v0 "
-                        "(then it also sets --robot)")
+    p.add_argument("--task", default=None, metavar="TASK|ID",
+                   help="jump (paper; the default) or trot (the gait-switch partner; the default of --preset trot), or "
+                        "a registered id such as OmniJump-Go2-v0 (then it also sets --robot)")
     p.add_argument("--robot", choices=ROBOTS, default=None, help="robot model (default go2)")
     p.add_argument("--num-envs", type=_positive_int, default=None, metavar="N",
                    help="parallel envs per process (default: from the preset, paper 4096, cpu 1024)")
@@ -225,7 +225,10 @@ def new_run_dir(log_root: str | os.PathLike, task: str, robot: str, run_name: st
 
 
 def resolve_task(args: argparse.Namespace) -> None:
-    """``--task`` as a task name or a registered id (which also names the robot); fills in ``args.robot``."""
+    """``--task`` as a task name or a registered id (which also names the robot); fills in ``args.robot``. No
+    ``--task``: the preset's own (``trot`` for ``--preset trot``), else ``jump``."""
+    if args.task is None:
+        args.task = "trot" if getattr(args, "preset", None) == "trot" else "jump"
     if args.task in TASKS:
         args.robot = args.robot or "go2"
         return
@@ -250,6 +253,10 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
         raise SystemExit(f"error: --device {device}: CUDA is not available here (torch {torch.__version__}); "
                          "use --device cpu")
     preset = args.preset or ("cpu" if device == "cpu" else "paper")
+    if preset == "trot" and args.task != "trot":
+        raise SystemExit(f"error: --preset trot trains the trot task, not --task {args.task}")
+    if preset == "omni" and args.task != "jump":
+        raise SystemExit(f"error: --preset omni trains the jump task, not --task {args.task}")
     cfg = make_train_cfg(
         preset,
         task=args.task,
@@ -325,7 +332,12 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
         if resume is not None and hasattr(unwrapped, "set_training_step"):  # schedules continue where they stopped
             unwrapped.set_training_step(runner.current_learning_iteration * cfg.num_steps_per_env)
         if resume is not None and cfg.chain_total and args.max_iterations is None:  # the rest of the chain
-            cfg.max_iterations = max(0, cfg.max_iterations - runner.current_learning_iteration)
+            left = cfg.max_iterations - runner.current_learning_iteration
+            if left <= 0:
+                print(f"[omninet] {resume} is at iteration {runner.current_learning_iteration - 1}, at or past the "
+                      f"end of the {cfg.preset} chain ({cfg.max_iterations} iterations): nothing left to run; pass "
+                      "--max-iterations K to train K more", flush=True)
+            cfg.max_iterations = max(0, left)
         init = None
         if cfg.init_policy and resume is None:
             init = start_from_policy(runner, cfg)

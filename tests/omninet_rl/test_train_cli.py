@@ -145,6 +145,16 @@ def test_a_chain_preset_resumes_to_its_end(train, tmp_path, one_thread, monkeypa
     assert run2 is not None and [p.name for p in list_checkpoints(run2)][-1] == "model_3.pt"
 
 
+def test_preset_task_pairs(train):
+    parse = train.build_parser().parse_args
+    assert train.resolve_cfg(parse(["--preset", "trot", "--device", "cpu"])).task == "trot"
+    assert train.resolve_cfg(parse(["--device", "cpu"])).task == "jump"
+    for argv, match in ((["--preset", "trot", "--task", "jump"], "trains the trot task"),
+                        (["--preset", "omni", "--task", "trot"], "trains the jump task")):
+        with pytest.raises(SystemExit, match=match):
+            train.resolve_cfg(parse([*argv, "--device", "cpu"]))
+
+
 def test_resume_errors_are_clear(train, tmp_path):
     with pytest.raises(SystemExit, match="no checkpoint"):
         train.main(["--device", "cpu", "--resume", "latest"], log_root=tmp_path, env_factory=make_dummy_env)
