@@ -140,6 +140,18 @@ class FlightAuthorsProgressJumpRewardsCfg(FlightAuthorsTrackJumpRewardsCfg):
 
 
 @dataclass
+class FlightAuthorsProgressPoseJumpRewardsCfg(FlightAuthorsProgressJumpRewardsCfg):
+    """``flight_authors_progress`` with the paper's two in-flight IK pose terms back, at small weights (option):
+    the tucked aerial pose and the extended pre-landing pose of Table I at -0.15 / -0.1 instead of -0.4 / -0.6, at
+    which they cost more per flight than the flight-only height term pays."""
+
+    joint_angle_aerial: RewardTerm = term(R.joint_angle_aerial, -0.15)
+    """Pose: sum |q - q^air| (flight, rising)."""
+    joint_angle_prelanding: RewardTerm = term(R.joint_angle_prelanding, -0.1)
+    """Pose: sum |q - q^pre| (flight, falling)."""
+
+
+@dataclass
 class ShapedJumpRewardsCfg(FlightLowPoseJumpRewardsCfg):
     """``flight_lowpose`` plus an upward-velocity bonus (shaping option against the standing collapse)."""
 
@@ -179,6 +191,7 @@ REWARD_PRESETS: dict[str, type] = {
     "flight_authors": FlightAuthorsJumpRewardsCfg,
     "flight_authors_track": FlightAuthorsTrackJumpRewardsCfg,
     "flight_authors_progress": FlightAuthorsProgressJumpRewardsCfg,
+    "flight_authors_progress_pose": FlightAuthorsProgressPoseJumpRewardsCfg,
     "shaped": ShapedJumpRewardsCfg,
     "authors": AuthorsJumpRewardsCfg,
     "trot": TrotRewardsCfg,
