@@ -68,8 +68,10 @@ class SwitchCfg:
     inflection_tolerance: float = 0.005
     """A local minimum of h_est counts once h_est has risen this much [m] above the lowest value since touch-down
     (0: the first sign change of the slope; > 0 ignores estimator noise on the way down)."""
-    min_stand_steps: int = 25
-    """After a switch, stand at least this many steps (0.5 s) before a held jump request starts the next jump."""
+    min_stand_steps: int = 0
+    """After a switch, stand at least this many steps before a held jump request starts the next jump (0: right
+    after the switch). A pause on the stand command breaks the jump policy's rhythm: on the paper demo with the
+    shipped pair, 25 steps (0.5 s) gave 27-44 % successful jumps against 59-65 % with 0 (docs/play.md)."""
     takeoff_timeout_steps: int = 150
     """A jump that never reaches ``airborne_height`` within this many steps (3 s) gives up; 0 waits forever."""
     continuous: bool = True
@@ -79,6 +81,10 @@ class SwitchCfg:
     """Height command [m] given to the policies on the ground (the env's stand/trot command)."""
     jump_min_height: float = 0.38
     """User height commands at or above this [m] request a jump (the env's ``CommandsCfg.jump_min_height``)."""
+    trot_between_jumps: bool = False
+    """With a trot policy: False (default) keeps the jump policy on the ground between the continuous jumps of a
+    held jump request (its own landings and stand; the trot policy takes over when the request ends); True hands
+    every landing to the trot policy (the h_est gait rule alone). docs/play.md has the measured difference."""
 
 
 @dataclass
@@ -217,7 +223,7 @@ class SwitchStateMachine:
 
         # which net, with which command
         on_ground = self.mode == int(Mode.STAND)
-        trot = on_ground & self.have_trot & ~(h_ok & (h >= c.gait_switch_height))
+        trot = on_ground & self.have_trot & ~(h_ok & (h >= c.gait_switch_height)) & (~want_jump | c.trot_between_jumps)
         net = np.where(trot, int(Net.TROT), int(Net.JUMP))
         changed = net != self.net
         for i in np.flatnonzero(changed):

@@ -51,7 +51,7 @@ from .metrics import (
     torque_limits,
     trial_metrics,
 )
-from .policy import Agent, PolicyError, load_agent, require_compatible, trained_ranges
+from .policy import Agent, PolicyError, find_shipped, load_agent, require_compatible, trained_ranges
 from .report import fmt_summary, markdown_report
 from .rollout import rollout
 from .trace import Trace
@@ -290,7 +290,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--roughness", type=float, default=None, metavar="M",
                    help="peak-to-peak bump height [m] of --terrain rough (default 0.04)")
     p.add_argument("--controller", action="store_true", help="run the trials through the switching controller")
-    p.add_argument("--trot-policy", default=None, metavar="X.onnx", help="trot policy for --controller")
+    p.add_argument("--trot-policy", default=None, metavar="X.onnx",
+                   help="trot policy for --controller (default: the robot's shipped one)")
     p.add_argument("--trot-checkpoint", default=None, metavar="PATH|latest", help="trot checkpoint for --controller")
     p.add_argument("--log-root", default="logs", metavar="DIR", help="where --checkpoint latest looks (logs)")
     p.add_argument("--script", default=None, metavar="NAME|FILE.json",
@@ -319,6 +320,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.trot_policy or args.trot_checkpoint:
             trot = load_agent("trained", robot=args.robot, task="trot", checkpoint=args.trot_checkpoint,
                               policy=args.trot_policy, log_root=args.log_root)
+        elif args.controller and args.agent == "trained" and find_shipped(args.robot, "trot") is not None:
+            trot = load_agent("trained", robot=args.robot, task="trot")  # as play.py: the shipped trot partner
         cfg = EvalCfg.from_args(args)
         out = Path(args.out) if args.out else default_out(args.task, args.robot)
         if args.script is not None:

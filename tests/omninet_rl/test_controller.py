@@ -50,7 +50,7 @@ def touchdown_step(outs) -> int:
 
 def test_clean_jump_switches_right_after_the_landing_minimum():
     trace, i_min = clean_jump()
-    sm, outs = run(trace, cfg=SwitchCfg(min_stand_steps=100))
+    sm, outs = run(trace, cfg=SwitchCfg(min_stand_steps=100, trot_between_jumps=True))
     assert sm.min_steps == [[i_min]]
     assert sm.switch_steps == [[i_min + 1]]  # the first sample 5 mm above the minimum confirms it
     modes = np.array([o.mode[0] for o in outs])
@@ -73,7 +73,7 @@ def test_double_bounce_switches_at_the_first_inflection_and_the_bounce_loads_the
     trace, i_min = clean_jump()
     first = trace[: i_min + 1]
     bounce = [0.30, 0.34, 0.39, 0.43, 0.45, 0.44, 0.41, 0.37, 0.33, 0.30, 0.28, 0.30, 0.32] + [0.32] * 10
-    sm, outs = run(first + bounce, cfg=SwitchCfg(min_stand_steps=100))
+    sm, outs = run(first + bounce, cfg=SwitchCfg(min_stand_steps=100, trot_between_jumps=True))
     assert sm.switch_steps == [[i_min + 1]]  # exactly one switch, at the first inflection
     nets = np.array([o.net[0] for o in outs])
     modes = np.array([o.mode[0] for o in outs])
@@ -88,7 +88,7 @@ def test_noisy_landing_needs_the_tolerance():
     trace, i_min = clean_jump()
     noise = 0.002 * (-1.0) ** np.arange(len(trace))
     noisy = list(np.array(trace) + noise)
-    sm, _ = run(noisy, cfg=SwitchCfg(min_stand_steps=100))
+    sm, _ = run(noisy, cfg=SwitchCfg(min_stand_steps=100, trot_between_jumps=True))
     assert len(sm.switch_steps[0]) == 1
     assert i_min <= sm.switch_steps[0][0] <= i_min + 2
     assert abs(sm.min_steps[0][0] - i_min) <= 1
@@ -134,8 +134,22 @@ def test_gait_rule_and_no_trot_policy():
     assert all(o.net[0] == Net.JUMP for o in outs)
 
 
+def test_a_held_jump_request_keeps_the_jump_policy_on_the_ground_unless_asked():
+    """Between the continuous jumps of a held request the jump policy stays on (default); with
+    ``trot_between_jumps`` every landing goes to the trot policy; without a request the gait rule decides."""
+    trace, i_min = clean_jump()
+    _, outs = run(trace + trace, cfg=SwitchCfg(min_stand_steps=5))
+    ground = [o.net[0] for o in outs if o.mode[0] == Mode.STAND]
+    assert ground and all(n == Net.JUMP for n in ground)
+    _, outs = run(trace + trace, cfg=SwitchCfg(min_stand_steps=5, trot_between_jumps=True))
+    assert any(o.net[0] == Net.TROT for o in outs if o.mode[0] == Mode.STAND)
+    _, outs = run([0.32, 0.33], cmd=STAND_CMD)
+    assert all(o.net[0] == Net.TROT for o in outs)
+    assert SwitchCfg().min_stand_steps == 0  # a held request jumps again right after the switch
+
+
 def test_no_takeoff_timeout_abort_and_nan_estimates():
-    sm, outs = run([0.32] * 12, cfg=SwitchCfg(takeoff_timeout_steps=10))
+    sm, outs = run([0.32] * 12, cfg=SwitchCfg(takeoff_timeout_steps=10, min_stand_steps=25))
     kinds = [e.kind for o in outs for e in o.events]
     assert "no_takeoff" in kinds and outs[-1].mode[0] == Mode.STAND
     sm = SwitchStateMachine(1)
@@ -182,7 +196,7 @@ def env():
 
 def test_trot_jump_switching_in_the_env(env):
     """A few hundred steps of trot (stand) -> jump -> stand/trot -> jump with no fall and no termination."""
-    loop = ControlLoop(env, HopAgent(oracle=env), ZeroTrot(), SwitchCfg(min_stand_steps=40))
+    loop = ControlLoop(env, HopAgent(oracle=env), ZeroTrot(), SwitchCfg(min_stand_steps=40, trot_between_jumps=True))
     terminated = 0
     nets, modes, heights = [], [], []
     for k in range(300):
