@@ -12,6 +12,7 @@ import argparse
 from pathlib import Path
 
 import matplotlib
+import yaml
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -48,20 +49,31 @@ def _find(series: dict[str, list[tuple[int, float]]], tag: str) -> list[tuple[in
     return []
 
 
+def _steps_per_iteration(run: Path) -> int:
+    """num_envs x num_steps_per_env of a run folder's config.yaml (1024 x 24 without one)."""
+    try:
+        train = yaml.safe_load((run / "config.yaml").read_text())["train"]
+        return int(train["num_envs"]) * int(train["num_steps_per_env"])
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
+        return 1024 * 24
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--steps-per-iteration", type=int, default=1024 * 24, help="env steps per iteration (x axis)")
+    ap.add_argument("--steps-per-iteration", type=int, default=None,
+                    help="env steps per iteration (x axis; default: from each run's config.yaml, else 1024 x 24)")
     ap.add_argument("--md", action="store_true", help="print the last values as a markdown table")
     a = ap.parse_args()
     data = {r.name: load(r) for r in a.runs}
+    per_it = {r.name: a.steps_per_iteration or _steps_per_iteration(r) for r in a.runs}
     fig, axes = plt.subplots(2, (len(PANELS) + 1) // 2, figsize=(4.5 * ((len(PANELS) + 1) // 2), 7))
     for ax, (tag, title) in zip(axes.flat, PANELS):
         for name, series in data.items():
             pts = _find(series, tag)
             if pts:
-                ax.plot([s * a.steps_per_iteration / 1e6 for s, _ in pts], [v for _, v in pts], label=name)
+                ax.plot([s * per_it[name] / 1e6 for s, _ in pts], [v for _, v in pts], label=name)
         ax.set_title(title)
         ax.set_xlabel("env steps [M]")
         ax.grid(alpha=0.3)
