@@ -108,13 +108,13 @@ class DomainRandomizer:
         qvel = torch.zeros(n, 18, device=self.device)
         if c.init_base_velocity > 0:
             qvel[:, :6] = self._u((n, 6), -c.init_base_velocity, c.init_base_velocity)
-        if c.landing_start_fraction > 0:
-            land = (self._u((n,), 0.0, 1.0) < c.landing_start_fraction).float()
-            qpos[:, 2] += land * self._u((n,), *c.landing_raise)
-            qvel[:, 0:2] = land[:, None] * self._u((n, 2), -c.landing_planar_speed, c.landing_planar_speed) \
-                + (1 - land[:, None]) * qvel[:, 0:2]
-            qvel[:, 2] = land * -self._u((n,), *c.landing_fall_speed) + (1 - land) * qvel[:, 2]
-            qvel[:, 5] = land * self._u((n,), -c.landing_yaw_rate, c.landing_yaw_rate) + (1 - land) * qvel[:, 5]
+        if c.landing_start_fraction > 0:  # a share starts as a jump's landing: raised, falling, moving, turning
+            land = self._u((n,), 0.0, 1.0) < c.landing_start_fraction
+            k = int(land.sum())
+            qpos[land, 2] += self._u((k,), *c.landing_raise)
+            qvel[land, 0:2] = self._u((k, 2), -c.landing_planar_speed, c.landing_planar_speed)
+            qvel[land, 2] = -self._u((k,), *c.landing_fall_speed)
+            qvel[land, 5] = self._u((k,), -c.landing_yaw_rate, c.landing_yaw_rate)
         return qpos, qvel
 
     def push_velocity(self, n: int) -> torch.Tensor:

@@ -64,18 +64,16 @@ def lin_vel_progress(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor
     commanded speed is far above what the policy reaches (e^{-4 * 1.2^2} = 0.003), it pays every m/s gained."""
     v = quat_rotate_inverse(yaw_quat(env.state.yaw), env.state.base_lin_vel_w)[:, :2]
     cmd = env.commands.command[:, :2]
-    speed = cmd.norm(dim=1)
-    along = (v * cmd).sum(dim=1) / speed.clamp_min(1e-6)
-    return ((along / speed.clamp_min(1e-6)).clamp(0.0, 1.0) * (speed > min_command))
+    speed_sq = (cmd * cmd).sum(dim=1)  # (v . v*/|v*|) / |v*| = v . v* / |v*|^2
+    return ((v * cmd).sum(dim=1) / speed_sq.clamp_min(1e-12)).clamp(0.0, 1.0) * (speed_sq > min_command**2)
 
 
 def yaw_progress(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
     """Body yaw rate in the commanded sense as a fraction of the commanded rate, clipped to [0, 1] (shaping option,
     not in Table I): the linear counterpart of ``ang_vel_tracking`` for turning jumps."""
     cmd = env.commands.command[:, 2]
-    rate = cmd.abs()
-    frac = env.state.base_ang_vel_b[:, 2] * torch.sign(cmd) / rate.clamp_min(1e-6)
-    return frac.clamp(0.0, 1.0) * (rate > min_command)
+    frac = env.state.base_ang_vel_b[:, 2] * cmd / (cmd * cmd).clamp_min(1e-12)  # w sign(w*) / |w*|
+    return frac.clamp(0.0, 1.0) * (cmd.abs() > min_command)
 
 
 # -- pose ---------------------------------------------------------------------------------------------

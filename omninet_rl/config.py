@@ -22,6 +22,8 @@ ROBOTS: tuple[str, ...] = tuple(ROBOT_SPECS)
 """Robot names: the specs of ``omninet_robots``."""
 LOGGERS = ("tensorboard", "wandb")
 PRESETS = ("paper", "cpu", "omni", "trot")
+PRESET_TASKS = {"omni": "jump", "trot": "trot"}
+"""Presets that train one task only."""
 
 ALGORITHM_CLASS = "omninet_rl.adapter:EstimatorPPO"
 ACTOR_CLASS = "omninet_rl.adapter:EstimatorActorModel"
@@ -155,8 +157,9 @@ class TrainCfg:
         for name, valid in checks.items():
             if getattr(self, name) not in valid:
                 raise ValueError(f"unknown {name} {getattr(self, name)!r}; valid: {list(valid)}")
-        if self.preset == "trot" and self.task != "trot":
-            raise ValueError(f"preset 'trot' trains the trot task, got task {self.task!r} (use --task trot)")
+        need = PRESET_TASKS.get(self.preset, self.task)
+        if self.task != need:
+            raise ValueError(f"preset {self.preset!r} trains the {need} task, got task {self.task!r} (use --task {need})")
         if self.obs_variant not in OBS_VARIANTS:
             raise ValueError(f"unknown obs_variant {self.obs_variant!r}; valid: {list(OBS_VARIANTS)}")
         for name in ("num_envs", "num_steps_per_env", "save_interval"):

@@ -123,10 +123,10 @@ def _nan_to_none(x: Any) -> Any:
     return x
 
 
-def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: EvalCfg, env_seed: int,
-                trot_agent: Agent | None = None, switch_cfg: SwitchCfg | None = None,
-                checker: CommandChecker | None = None) -> tuple[list[dict[str, Any]], Trace, Any]:
-    """K trials of one command; returns per-trial results, the trace and the (closed) env's facts."""
+def open_trials(agent: Agent, task: str, robot: str, cfg: EvalCfg, env_seed: int, trot_agent: Agent | None = None,
+                switch_cfg: SwitchCfg | None = None) -> tuple[Any, Any]:
+    """The evaluation env of ``cfg`` (one robot per trial) and the control loop that drives it (the switching
+    controller with ``cfg.controller``), with both policies checked against the env; the caller closes the env."""
     from omninet_gym import make_env
 
     env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed, device=cfg.device,
@@ -136,7 +136,19 @@ def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: 
         require_compatible(agent, env.deployment_info(), task)
         if trot_agent is not None:
             require_compatible(trot_agent, env.deployment_info(), None, role="trot policy")
-        loop: Any = ControlLoop(env, agent, trot_agent, switch_cfg) if cfg.controller else DirectLoop(env, agent)
+    except BaseException:
+        env.close()
+        raise
+    loop: Any = ControlLoop(env, agent, trot_agent, switch_cfg) if cfg.controller else DirectLoop(env, agent)
+    return env, loop
+
+
+def run_command(agent: Agent, command: EvalCommand, task: str, robot: str, cfg: EvalCfg, env_seed: int,
+                trot_agent: Agent | None = None, switch_cfg: SwitchCfg | None = None,
+                checker: CommandChecker | None = None) -> tuple[list[dict[str, Any]], Trace, Any]:
+    """K trials of one command; returns per-trial results, the trace and the (closed) env's facts."""
+    env, loop = open_trials(agent, task, robot, cfg, env_seed, trot_agent, switch_cfg)
+    try:
         dt = env.step_dt
         settle = round(cfg.settle_s / dt)
         steps = settle + round(cfg.duration_s / dt)
@@ -364,6 +376,7 @@ __all__ = [
     "find_jumps",
     "leg_length",
     "markdown_report",
+    "open_trials",
     "parse_commands",
     "summarize",
     "torque_limits",

@@ -17,20 +17,19 @@ controller with ``--controller``) and is scored per segment:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import enum
 from typing import Any
 
 import numpy as np
 
-from .controller import ControlLoop, DirectLoop, Net, SwitchCfg
+from .controller import Net, SwitchCfg
 from .eval_commands import CommandSource, Segment
 from .metrics import find_jumps, leg_length
 from .rollout import rollout
 from .trace import Trace
 
 
-@dataclass(frozen=True)
-class SegmentKind:
+class SegmentKind(enum.StrEnum):
     """What a segment asks for."""
 
     JUMP = "jump"
@@ -38,7 +37,7 @@ class SegmentKind:
     TROT = "trot"
 
 
-def segment_kind(seg: Segment, jump_min_height: float) -> str:
+def segment_kind(seg: Segment, jump_min_height: float) -> SegmentKind:
     """``jump`` (height command at or above the jump threshold), ``trot`` (a velocity, no jump) or ``stand``."""
     if seg.height >= jump_min_height:
         return SegmentKind.JUMP
@@ -108,19 +107,10 @@ def _switch_lags(tr: dict[str, np.ndarray], jump_min_height: float) -> tuple[lis
 def evaluate_script(agent: Any, script: tuple[Segment, ...], task: str, robot: str, cfg: Any, env_seed: int,
                     trot_agent: Any = None, switch_cfg: SwitchCfg | None = None) -> dict[str, Any]:
     """K = ``cfg.trials`` trials of ``script``; returns {segments: [...], trials: [...], summary: {...}}."""
-    from omninet_gym import make_env
+    from .evaluate import open_trials
 
-    from .evaluate import eval_env_cfg
-    from .policy import require_compatible
-
-    env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed, device=cfg.device,
-                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations, cfg.motor,
-                                    cfg.roughness))
+    env, loop = open_trials(agent, task, robot, cfg, env_seed, trot_agent, switch_cfg)
     try:
-        require_compatible(agent, env.deployment_info(), task)
-        if trot_agent is not None:
-            require_compatible(trot_agent, env.deployment_info(), None, role="trot policy")
-        loop: Any = ControlLoop(env, agent, trot_agent, switch_cfg) if cfg.controller else DirectLoop(env, agent)
         dt = env.step_dt
         source = CommandSource(script=script, dt=dt)
         steps = int(source.num_steps or 0)

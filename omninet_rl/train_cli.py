@@ -37,7 +37,7 @@ from omninet_robots import MOTORS
 
 from omninet_gym.tasks import REWARD_PRESETS
 from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint, to_plain
-from omninet_rl.config import LOGGERS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
+from omninet_rl.config import LOGGERS, PRESET_TASKS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.estimator import OBS_VARIANTS
 
 DEFAULT_LOG_ROOT = Path("logs")
@@ -228,7 +228,7 @@ def resolve_task(args: argparse.Namespace) -> None:
     """``--task`` as a task name or a registered id (which also names the robot); fills in ``args.robot``. No
     ``--task``: the preset's own (``trot`` for ``--preset trot``), else ``jump``."""
     if args.task is None:
-        args.task = "trot" if getattr(args, "preset", None) == "trot" else "jump"
+        args.task = PRESET_TASKS.get(getattr(args, "preset", None) or "", "jump")
     if args.task in TASKS:
         args.robot = args.robot or "go2"
         return
@@ -253,26 +253,24 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
         raise SystemExit(f"error: --device {device}: CUDA is not available here (torch {torch.__version__}); "
                          "use --device cpu")
     preset = args.preset or ("cpu" if device == "cpu" else "paper")
-    if preset == "trot" and args.task != "trot":
-        raise SystemExit(f"error: --preset trot trains the trot task, not --task {args.task}")
-    if preset == "omni" and args.task != "jump":
-        raise SystemExit(f"error: --preset omni trains the jump task, not --task {args.task}")
-    cfg = make_train_cfg(
-        preset,
-        task=args.task,
-        robot=args.robot,
-        num_envs=args.num_envs,
-        max_iterations=args.max_iterations,
-        device=device,
-        seed=args.seed,
-        run_name=args.run_name,
-        logger=args.logger,
-        obs_variant=args.obs_variant,
-        init_policy=args.init_policy,
-        save_interval=args.save_interval,
-        wandb_project=os.environ.get("WANDB_PROJECT"),
-    )
-    return cfg
+    try:
+        return make_train_cfg(
+            preset,
+            task=args.task,
+            robot=args.robot,
+            num_envs=args.num_envs,
+            max_iterations=args.max_iterations,
+            device=device,
+            seed=args.seed,
+            run_name=args.run_name,
+            logger=args.logger,
+            obs_variant=args.obs_variant,
+            init_policy=args.init_policy,
+            save_interval=args.save_interval,
+            wandb_project=os.environ.get("WANDB_PROJECT"),
+        )
+    except ValueError as e:  # a preset/task pair that does not fit, a bad value
+        raise SystemExit(f"error: {e}") from None
 
 
 def write_config(path: Path, cfg: TrainCfg, runner: Any, env: Any, resume: Path | None, dist: DistInfo,

@@ -4,6 +4,7 @@ robot-specific number read from the robot's spec (``robots/<robot>/robot.py``) o
 from __future__ import annotations
 
 import contextlib
+import json
 
 import pytest
 import torch
@@ -39,8 +40,10 @@ def test_env_and_policy_of_every_robot_from_the_same_code(robot, task, tmp_path)
         actions = runner.alg.get_policy().as_deploy()(obs["policy"], obs["history"])[0]
         assert actions.shape == (4, 12)
         env.step(actions.detach())
-        files = export_actor(runner.alg.get_policy(), runner.metadata, tmp_path, iteration=0, checkpoint="x.pt")
-        assert files  # the export works the same for both robots
+        export_actor(runner.alg.get_policy(), runner.metadata, tmp_path, iteration=0, checkpoint="x.pt")
+        info = json.loads((tmp_path / "policy.json").read_text())  # the export works the same for both robots
+        assert (info["robot"], info["task"]) == (robot, task) and (tmp_path / "policy.onnx").stat().st_size > 0
+        assert info["default_joint_pos"] == pytest.approx(list(spec.default_joint_pos))
         env.close()
     finally:
         torch.set_num_threads(n)
