@@ -31,7 +31,7 @@ import torch
 from torch import nn
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from update_time import make_env, rollout
+from update_time import make_env, run_rollout
 
 from omninet_rl.config import make_train_cfg
 
@@ -69,7 +69,7 @@ def profile(num_envs: int, steps: int, precision: str, repeats: int) -> dict[str
     n_batches = 0
     batch_size = 0
     for rep in range(repeats + 1):
-        rollout(runner, "cpu")
+        run_rollout(runner, "cpu")
         t_start = time.perf_counter()
         gen = alg.storage.mini_batch_generator(alg.num_mini_batches, alg.num_learning_epochs)
         t = {k: 0.0 for k in phases}

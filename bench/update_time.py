@@ -79,7 +79,7 @@ def sync(device: str) -> None:
         torch.cuda.synchronize()
 
 
-def rollout(runner: Any, device: str) -> dict[str, float]:
+def run_rollout(runner: Any, device: str) -> dict[str, float]:
     """One rollout exactly as OnPolicyRunner.learn does it, timing env.step separately from the policy."""
     alg, env = runner.alg, runner.env
     obs = env.get_observations().to(device)
@@ -105,15 +105,17 @@ def rollout(runner: Any, device: str) -> dict[str, float]:
     return {"simulation_s": t_sim, "inference_s": t_inf}
 
 
-def bench_one(args: argparse.Namespace, precision: str, fused: bool = True) -> dict[str, Any]:
+def bench_one(args: argparse.Namespace, precision: str, fused: bool = True, epochs: int = 5, mini_batches: int = 4,
+              rollout: str = "fp32") -> dict[str, Any]:
     from omninet_rl.adapter import OmniNetRunner
 
     cfg = make_train_cfg("paper", num_envs=args.num_envs, device=args.device, task=args.task, robot=args.robot)
     cfg.num_steps_per_env = args.steps
     cfg.algorithm.use_mixed_precision = precision == "bf16"
-    cfg.algorithm.num_learning_epochs = args.epochs
-    cfg.algorithm.num_mini_batches = args.mini_batches
+    cfg.algorithm.num_learning_epochs = epochs
+    cfg.algorithm.num_mini_batches = mini_batches
     cfg.algorithm.fused_optimizer = fused
+    cfg.algorithm.rollout_mixed_precision = rollout == "bf16"
     torch.manual_seed(0)
     env = make_env(args.env, cfg)
     with contextlib.redirect_stdout(io.StringIO()):
@@ -121,7 +123,7 @@ def bench_one(args: argparse.Namespace, precision: str, fused: bool = True) -> d
     runner.alg.train_mode()
     updates, sims, infs = [], [], []
     for _ in range(args.warmup + args.repeats):
-        split = rollout(runner, args.device)
+        split = run_rollout(runner, args.device)
         sync(args.device)
         t0 = time.perf_counter()
         runner.alg.update()
@@ -134,8 +136,9 @@ def bench_one(args: argparse.Namespace, precision: str, fused: bool = True) -> d
     res: dict[str, Any] = {
         "precision": precision,
         "fused_optimizer": fused,
-        "epochs": args.epochs,
-        "mini_batches": args.mini_batches,
+        "epochs": epochs,
+        "mini_batches": mini_batches,
+        "rollout_precision": rollout,
         "update_s": updates[keep],
         "update_min_s": min(updates[keep]),
         "update_median_s": statistics.median(updates[keep]),
@@ -168,8 +171,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--precision", nargs="+", choices=("fp32", "bf16"), default=["fp32", "bf16"])
     p.add_argument("--repeats", type=int, default=3, help="timed updates per precision")
     p.add_argument("--warmup", type=int, default=1, help="untimed updates first")
-    p.add_argument("--epochs", type=int, default=5, help="PPO epochs per update (paper/authors: 5)")
-    p.add_argument("--mini-batches", type=int, default=4, help="mini-batches per epoch (paper/authors: 4)")
+    p.add_argument("--epochs", type=int, nargs="+", default=[5], help="PPO epochs per update (paper/authors: 5)")
+    p.add_argument("--mini-batches", type=int, nargs="+", default=[4], help="mini-batches per epoch (paper/authors: 4)")
+    p.add_argument("--rollout-precision", nargs="+", choices=("fp32", "bf16"), default=["fp32"],
+                   help="precision of the rollout's policy inference (AlgorithmCfg.rollout_mixed_precision)")
     p.add_argument("--threads", type=int, default=None, help="torch.set_num_threads (default: torch's)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--env", choices=("synthetic", "real"), default="synthetic",
@@ -184,9 +189,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         torch.set_num_threads(args.threads)
 
     load_before = os.getloadavg()
-    results = [bench_one(args, prec, opt == "fused") for prec in args.precision for opt in args.optimizer]
+    results = [bench_one(args, prec, opt == "fused", e, m, roll) for prec in args.precision for opt in args.optimizer
+               for e in args.epochs for m in args.mini_batches for roll in args.rollout_precision]
     out = {
-        "what": f"EstimatorPPO.update() = {args.epochs} epochs x {args.mini_batches} mini-batches, paper networks",
+        "what": "EstimatorPPO.update() (epochs x mini-batches per result), paper networks",
         "num_envs": args.num_envs,
         "steps_per_env": args.steps,
         "samples": args.num_envs * args.steps,
@@ -202,7 +208,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         iteration = r["update_median_s"] + r["inference_median_s"] + r.get("simulation_median_s", 0.0)
         line = (f"  {r['precision']} {'fused' if r['fused_optimizer'] else 'foreach'} Adam "
                 f"{r['epochs']}x{r['mini_batches']}: update min {r['update_min_s']:.2f} s / median {r['update_median_s']:.2f} s, "
-                f"inference {r['inference_median_s']:.2f} s")
+                f"inference ({r['rollout_precision']}) {r['inference_median_s']:.2f} s")
         if "simulation_median_s" in r:
             line += (f", simulation {r['simulation_median_s']:.2f} s; iteration {iteration:.2f} s = "
                      f"{out['samples'] / iteration:.0f} env-steps/s")

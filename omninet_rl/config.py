@@ -88,6 +88,9 @@ class AlgorithmCfg:
     """False: normalise advantages over the whole rollout (authors)."""
     use_mixed_precision: bool = False
     """bf16 autocast for the update's forward pass (rsl-rl 5.5.1); ~2x faster on a CPU with AMX."""
+    rollout_mixed_precision: bool = False
+    """bf16 autocast for the rollout's policy and value inference too (actions, values and log-probs stored in
+    fp32); the update then compares log-probs computed at the same precision."""
     fused_optimizer: bool = True
     """Adam's fused kernel (``torch.optim.Adam(fused=True)``): the same update rule in one pass over the parameters
     instead of a loop of small ops (docs/benchmarks.md: about 4x faster optimizer steps on the CPU)."""

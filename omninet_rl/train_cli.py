@@ -138,6 +138,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--init-policy", default=None, metavar="X.onnx|shipped",
                    help="start from an exported policy's actor and estimator (a critic warm-up first); 'shipped' = the "
                         "robot's shipped policy of the task (preset omni does this; ignored with --resume)")
+    p.add_argument("--epochs", type=_positive_int, default=None, metavar="E",
+                   help="PPO epochs over each rollout (default: from the preset, 5 as the authors; fewer = faster "
+                        "iterations, less reuse per sample: docs/benchmarks.md)")
+    p.add_argument("--mini-batches", type=_positive_int, default=None, metavar="M",
+                   help="PPO mini-batches per epoch (default: from the preset, 4)")
     p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
                    help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
     return p
@@ -254,7 +259,7 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
                          "use --device cpu")
     preset = args.preset or ("cpu" if device == "cpu" else "paper")
     try:
-        return make_train_cfg(
+        cfg = make_train_cfg(
             preset,
             task=args.task,
             robot=args.robot,
@@ -269,6 +274,11 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
             save_interval=args.save_interval,
             wandb_project=os.environ.get("WANDB_PROJECT"),
         )
+        if args.epochs is not None:
+            cfg.algorithm.num_learning_epochs = args.epochs
+        if args.mini_batches is not None:
+            cfg.algorithm.num_mini_batches = args.mini_batches
+        return cfg.validate()
     except ValueError as e:  # a preset/task pair that does not fit, a bad value
         raise SystemExit(f"error: {e}") from None
 

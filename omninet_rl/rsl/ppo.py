@@ -42,7 +42,8 @@ class EstimatorPPO(PPO):
     actor: EstimatorActorModel
 
     def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
-                 fused_optimizer: bool = False, entropy_coef_stages: Any = (), **kwargs: Any) -> None:
+                 fused_optimizer: bool = False, entropy_coef_stages: Any = (), rollout_mixed_precision: bool = False,
+                 **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
         if kwargs.get("rnd_cfg") or kwargs.get("symmetry_cfg"):
@@ -67,8 +68,22 @@ class EstimatorPPO(PPO):
         self.entropy_coef_stages = sorted((int(it), float(c)) for it, c in entropy_coef_stages)
         """(learning iteration, entropy weight from it on); the runner keeps :attr:`iteration` current."""
         self.base_entropy_coef = float(self.entropy_coef)
+        self.rollout_mixed_precision = bool(rollout_mixed_precision)
         self.iteration = 0
         """Learning iteration of the next :meth:`update` (set by the runner, advanced by every update)."""
+
+    def act(self, obs: Any) -> torch.Tensor:
+        """rsl-rl's ``act``, under bf16 autocast with ``rollout_mixed_precision`` (what it stores is fp32)."""
+        if not self.rollout_mixed_precision:
+            return super().act(obs)
+        with torch.amp.autocast(device_type=torch.device(self.device).type, dtype=torch.bfloat16):  # type: ignore[attr-defined]
+            super().act(obs)
+        t = self.transition
+        t.actions = t.actions.float()  # type: ignore[union-attr]
+        t.values = t.values.float()  # type: ignore[union-attr]
+        t.actions_log_prob = t.actions_log_prob.float()  # type: ignore[union-attr]
+        t.distribution_params = tuple(p.float() for p in t.distribution_params)  # type: ignore[union-attr]
+        return t.actions  # type: ignore[return-value]
 
     def scheduled_entropy_coef(self, iteration: int) -> float:
         """The entropy weight ``entropy_coef_stages`` gives at ``iteration`` (the configured one before them)."""

@@ -125,3 +125,19 @@ def test_fused_optimizer_learns_the_same_update(one_thread):
         weights.append({k: v.clone() for k, v in runner.alg.actor.state_dict().items()})
     for k in weights[0]:
         torch.testing.assert_close(weights[1][k], weights[0][k], rtol=1e-4, atol=1e-6)
+
+
+def test_bf16_rollout_stores_fp32_close_to_the_fp32_rollout(one_thread):
+    """``rollout_mixed_precision``: the same transition fields, fp32, within bf16 rounding of the fp32 rollout."""
+    out = {}
+    for bf16 in (False, True):
+        runner = make_runner(small_cfg(num_envs=8, rollout_mixed_precision=bf16), seed=4)
+        obs = runner.env.get_observations()
+        torch.manual_seed(5)
+        with torch.inference_mode():
+            runner.alg.act(obs)
+        t = runner.alg.transition
+        out[bf16] = (t.actions, t.values, t.actions_log_prob)
+    for a, b in zip(out[False], out[True]):
+        assert b.dtype == torch.float32 and b.shape == a.shape
+        torch.testing.assert_close(b, a, rtol=0.05, atol=0.05)

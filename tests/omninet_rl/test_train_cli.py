@@ -77,6 +77,18 @@ def test_presets_and_overrides(train):
     assert cfg.init_policy == "shipped" and cfg.env_overrides["commands"] == "omni" and cfg.save_interval == 25
 
 
+def test_epochs_and_mini_batches_flags(train):
+    parse = train.build_parser().parse_args
+    cfg = train.resolve_cfg(parse(["--device", "cpu", "--epochs", "2", "--mini-batches", "3"]))
+    assert (cfg.algorithm.num_learning_epochs, cfg.algorithm.num_mini_batches) == (2, 3)
+    cfg = train.resolve_cfg(parse(["--device", "cpu"]))
+    assert (cfg.algorithm.num_learning_epochs, cfg.algorithm.num_mini_batches) == (5, 4)
+    with pytest.raises(SystemExit):
+        parse(["--epochs", "0"])
+    with pytest.raises(SystemExit, match="smaller than num_mini_batches"):
+        train.resolve_cfg(parse(["--device", "cpu", "--num-envs", "1", "--mini-batches", "100"]))
+
+
 def test_run_then_resume_latest(train, tmp_path, one_thread):
     def factory(**kw):
         env = make_dummy_env(**kw)
