@@ -27,6 +27,7 @@ PRESET_TASKS = {"omni": "jump", "trot": "trot"}
 
 ALGORITHM_CLASS = "omninet_rl.adapter:EstimatorPPO"
 ACTOR_CLASS = "omninet_rl.adapter:EstimatorActorModel"
+SYMMETRY_FUNC = "omninet_rl.symmetry:mirror_augment"
 CRITIC_CLASS = "rsl_rl.models:MLPModel"
 
 
@@ -88,6 +89,9 @@ class AlgorithmCfg:
     """False: normalise advantages over the whole rollout (authors)."""
     use_mixed_precision: bool = False
     """bf16 autocast for the update's forward pass (rsl-rl 5.5.1); ~2x faster on a CPU with AMX."""
+    symmetry: bool = False
+    """rsl-rl's left/right mirror data augmentation (``omninet_rl.symmetry``): every mini-batch also trains on its
+    mirrored copy (twice the samples per simulated step, twice the update cost)."""
     rollout_mixed_precision: bool = False
     """bf16 autocast for the rollout's policy and value inference too (actions, values and log-probs stored in
     fp32); the update then compares log-probs computed at the same precision."""
@@ -209,8 +213,11 @@ class TrainCfg:
                 "estimator": ["history"],  # o_t^H, 20 x 46 = 920
                 "estimator_target": ["estimator_target"],  # ground truth P_CoM, H_feet, v (10)
             },
-            "algorithm": {"class_name": ALGORITHM_CLASS, **dataclasses.asdict(alg),
-                          "entropy_coef_stages": [[int(it), float(c)] for it, c in alg.entropy_coef_stages]},
+            "algorithm": {"class_name": ALGORITHM_CLASS,
+                          **{k: v for k, v in dataclasses.asdict(alg).items() if k != "symmetry"},
+                          "entropy_coef_stages": [[int(it), float(c)] for it, c in alg.entropy_coef_stages],
+                          "symmetry_cfg": {"use_data_augmentation": True, "use_mirror_loss": False,
+                                           "data_augmentation_func": SYMMETRY_FUNC} if alg.symmetry else None},
             "actor": {
                 "class_name": ACTOR_CLASS,
                 "hidden_dims": list(net.actor_hidden_dims),

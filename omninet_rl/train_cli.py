@@ -69,6 +69,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0.0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text}")
+    return value
+
+
 def _non_negative_int(text: str) -> int:
     value = int(text)
     if value < 0:
@@ -143,6 +150,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "iterations, less reuse per sample: docs/benchmarks.md)")
     p.add_argument("--mini-batches", type=_positive_int, default=None, metavar="M",
                    help="PPO mini-batches per epoch (default: from the preset, 4)")
+    p.add_argument("--desired-kl", type=_positive_float, default=None, metavar="KL",
+                   help="target KL of the adaptive learning rate (default: from the preset, 0.01 as the authors; "
+                        "larger = larger steps per update)")
+    p.add_argument("--symmetry", action="store_true",
+                   help="rsl-rl's left/right mirror data augmentation (omninet_rl.symmetry): every mini-batch also "
+                        "trains on its mirror image")
     p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
                    help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
     return p
@@ -278,6 +291,10 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
             cfg.algorithm.num_learning_epochs = args.epochs
         if args.mini_batches is not None:
             cfg.algorithm.num_mini_batches = args.mini_batches
+        if args.symmetry:
+            cfg.algorithm.symmetry = True
+        if args.desired_kl is not None:
+            cfg.algorithm.desired_kl = args.desired_kl
         return cfg.validate()
     except ValueError as e:  # a preset/task pair that does not fit, a bad value
         raise SystemExit(f"error: {e}") from None

@@ -36,7 +36,8 @@ class EstimatorPPO(PPO):
     """PPO with Loss = β·L_reg + (1−β)·L_policy per mini-batch (paper eq. 4); one Adam over everything.
 
     :meth:`update` re-implements rsl-rl 5.5.1 ``PPO.update`` (guarded by :data:`PPO_UPDATE_SHA256`) with the
-    mini-batch loss factored into :meth:`compute_loss`. RND, symmetry and recurrent models are not supported.
+    mini-batch loss factored into :meth:`compute_loss`. Symmetry as data augmentation only; RND and recurrent
+    models are not supported.
     """
 
     actor: EstimatorActorModel
@@ -46,8 +47,12 @@ class EstimatorPPO(PPO):
                  **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
-        if kwargs.get("rnd_cfg") or kwargs.get("symmetry_cfg"):
-            raise ValueError("EstimatorPPO does not support rnd_cfg or symmetry_cfg")
+        if kwargs.get("rnd_cfg"):
+            raise ValueError("EstimatorPPO does not support rnd_cfg")
+        sym = kwargs.get("symmetry_cfg")
+        if sym and (sym.get("use_mirror_loss") or not sym.get("use_data_augmentation")):
+            raise ValueError("EstimatorPPO supports symmetry as data augmentation only (use_data_augmentation=True, "
+                             "no mirror loss)")
         if actor.is_recurrent or critic.is_recurrent:
             raise ValueError("EstimatorPPO supports feed-forward models only")
         if not 0.0 <= estimator_beta <= 1.0:
@@ -115,10 +120,17 @@ class EstimatorPPO(PPO):
         return cast(EstimatorActorModel, super().get_policy())
 
     def compute_loss(self, batch: Any, adapt_lr: bool = True) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        """Loss of one mini-batch and its parts (detached); adapts the lr from the KL when ``adapt_lr``."""
+        """Loss of one mini-batch and its parts (detached); adapts the lr from the KL when ``adapt_lr``.
+
+        With symmetry augmentation the batch gets its mirrored copy first (rsl-rl's ``Symmetry.augment_batch``):
+        surrogate, value and estimator losses cover both halves, the KL and the entropy the original samples only,
+        as in rsl-rl's PPO."""
+        n = int(batch.observations.batch_size[0])
         if self.normalize_advantage_per_mini_batch:
             with torch.no_grad():
                 batch.advantages = (batch.advantages - batch.advantages.mean()) / (batch.advantages.std() + 1e-8)
+        if self.symmetry is not None:
+            self.symmetry.augment_batch(batch, n)
         with torch.amp.autocast(  # type: ignore[attr-defined]
             device_type=torch.device(self.device).type, enabled=self.use_mixed_precision, dtype=torch.bfloat16
         ):
@@ -128,8 +140,8 @@ class EstimatorPPO(PPO):
             assert estimate is not None
             actions_log_prob = self.actor.get_output_log_prob(batch.actions)
             values = self.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
-            distribution_params = tuple(self.actor.output_distribution_params)
-            entropy = self.actor.output_entropy
+            distribution_params = tuple(p[:n] for p in self.actor.output_distribution_params)
+            entropy = self.actor.output_entropy[:n]
 
             if adapt_lr and self.desired_kl is not None and self.schedule == "adaptive" and not self.critic_warmup_updates:
                 self._adapt_learning_rate(batch.old_distribution_params, distribution_params)

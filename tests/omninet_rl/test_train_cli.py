@@ -83,8 +83,10 @@ def test_epochs_and_mini_batches_flags(train):
     assert (cfg.algorithm.num_learning_epochs, cfg.algorithm.num_mini_batches) == (2, 3)
     cfg = train.resolve_cfg(parse(["--device", "cpu"]))
     assert (cfg.algorithm.num_learning_epochs, cfg.algorithm.num_mini_batches) == (5, 4)
-    with pytest.raises(SystemExit):
-        parse(["--epochs", "0"])
+    assert train.resolve_cfg(parse(["--device", "cpu", "--desired-kl", "0.02"])).algorithm.desired_kl == 0.02
+    for bad in (["--epochs", "0"], ["--desired-kl", "0"], ["--desired-kl", "nan"]):
+        with pytest.raises(SystemExit):
+            parse(bad)
     with pytest.raises(SystemExit, match="smaller than num_mini_batches"):
         train.resolve_cfg(parse(["--device", "cpu", "--num-envs", "1", "--mini-batches", "100"]))
 
