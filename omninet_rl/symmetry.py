@@ -10,7 +10,7 @@ order of ``omninet_robots.spec`` (FL, FR, RL, RR x hip, thigh, calf), the same f
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import torch
 from tensordict import TensorDict
@@ -108,7 +108,7 @@ def mirror_obs(obs: TensorDict) -> TensorDict:
 def mirror_augment(env: Any = None, obs: TensorDict | None = None,
                    actions: torch.Tensor | None = None) -> tuple[TensorDict | None, torch.Tensor | None]:
     """rsl-rl's ``data_augmentation_func``: [originals, mirrored] along the batch for whichever is given."""
-    obs_aug = None if obs is None else torch.cat([obs, mirror_obs(obs)], dim=0)
+    obs_aug = None if obs is None else cast(TensorDict, torch.cat([obs, mirror_obs(obs)], dim=0))  # type: ignore[arg-type]
     act_aug = None if actions is None else torch.cat([actions, mirror_actions(actions)], dim=0)
     return obs_aug, act_aug
 
