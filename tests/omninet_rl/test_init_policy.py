@@ -70,13 +70,14 @@ def test_entropy_stages_follow_the_learning_iteration(one_thread):
     assert alg.entropy_coef == 0.002 and alg.iteration == 4
 
 
-def test_shipped_start_of_a_robot_without_its_own_policy_uses_another_robots(one_thread, capsys):
+def test_shipped_start_of_a_robot_without_its_own_policy_uses_another_robots(one_thread, capsys, monkeypatch):
     """``--init-policy shipped`` on a robot with no shipped policy of the task starts from another robot's (same
     observation and action layout; actions are offsets from each robot's own default pose), and says so."""
-    from omninet_rl.policy import find_shipped
+    from omninet_rl import policy
     from omninet_rl.train_cli import start_from_policy
 
-    assert find_shipped("aliengo", "jump") is None or pytest.skip("an Aliengo jump policy is shipped")
+    real = policy.find_shipped
+    monkeypatch.setattr(policy, "find_shipped", lambda robot, task: None if robot == "aliengo" else real(robot, task))
     cfg = small_cfg(num_envs=8, robot="aliengo")
     cfg.init_policy, cfg.critic_warmup_iterations = "shipped", 3
     runner = make_runner(cfg)
