@@ -92,7 +92,7 @@ def score_run(runs: list[Path], robot: str, command: EvalCommand, trials: int, e
         cfg = EvalCfg(trials=trials, terminations="authors", plots=False)
         entry = evaluate(agent, "jump", robot, [command], cfg, None, verbose=False)["commands"][0]
         s = entry["summary"]
-        t = at.get(it, at.get(max((i for i in at if i <= it), default=min(at)), 0.0))
+        t = at[max((i for i in at if i <= it), default=min(at))]  # the last logged iteration at or before it
         rows.append({"iteration": it, "wall_s": round(t, 1), "success": s["success_rate"]["mean"],
                      "jump_success": entry["num_success"] / max(entry["num_jumps"], 1),
                      "apex": s["apex_height"]["mean"], "falls": entry["falls"]})

@@ -287,14 +287,11 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
             save_interval=args.save_interval,
             wandb_project=os.environ.get("WANDB_PROJECT"),
         )
-        if args.epochs is not None:
-            cfg.algorithm.num_learning_epochs = args.epochs
-        if args.mini_batches is not None:
-            cfg.algorithm.num_mini_batches = args.mini_batches
-        if args.symmetry:
-            cfg.algorithm.symmetry = True
-        if args.desired_kl is not None:
-            cfg.algorithm.desired_kl = args.desired_kl
+        ppo = {"num_learning_epochs": args.epochs, "num_mini_batches": args.mini_batches,
+               "desired_kl": args.desired_kl, "symmetry": True if args.symmetry else None}
+        for key, value in ppo.items():  # the PPO flags given override the preset's AlgorithmCfg
+            if value is not None:
+                setattr(cfg.algorithm, key, value)
         return cfg.validate()
     except ValueError as e:  # a preset/task pair that does not fit, a bad value
         raise SystemExit(f"error: {e}") from None

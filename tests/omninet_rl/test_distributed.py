@@ -4,6 +4,7 @@ iterations; both ranks must end with identical weights (and differ from their st
 from __future__ import annotations
 
 import os
+import socket
 import subprocess
 import sys
 import textwrap
@@ -12,6 +13,13 @@ from pathlib import Path
 import torch
 
 REPO = Path(__file__).resolve().parents[2]
+
+
+def _free_port() -> int:
+    """A port the OS just handed out (a fixed one can still be in TIME_WAIT from the previous run)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
 
 
 def test_two_cpu_ranks_end_with_identical_weights(tmp_path):
@@ -39,7 +47,7 @@ def test_two_cpu_ranks_end_with_identical_weights(tmp_path):
                    log_root={str(tmp_path / "logs")!r}, env_factory=factory)
     """))
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29517", str(script)]
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", f"--master_port={_free_port()}", str(script)]
     out = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     w0, w1 = (torch.load(tmp_path / f"rank{r}.pt") for r in (0, 1))

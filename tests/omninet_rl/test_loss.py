@@ -141,3 +141,4 @@ def test_bf16_rollout_stores_fp32_close_to_the_fp32_rollout(one_thread):
     for a, b in zip(out[False], out[True]):
         assert b.dtype == torch.float32 and b.shape == a.shape
         torch.testing.assert_close(b, a, rtol=0.05, atol=0.05)
+    assert not torch.equal(out[True][0], out[False][0])  # the bf16 path really ran (same noise, rounded means)

@@ -102,11 +102,26 @@ def test_policy_layout_columns_that_flip():
     assert m[0, sl["joint_pos_rel"][0] + 3] == -0.5 and m[0, sl["joint_pos_rel"][0]] == 0.0  # -> FR hip
 
 
-def test_update_with_symmetry_augmentation_runs_and_changes_the_weights(one_thread):
+def test_update_trains_on_every_mini_batch_and_its_mirror_image(one_thread):
     runner = make_runner(small_cfg(num_envs=8, symmetry=True), seed=1)
-    assert runner.alg.symmetry is not None and runner.alg.symmetry.use_data_augmentation
+    sym = runner.alg.symmetry
+    assert sym is not None and sym.use_data_augmentation
+    sizes = []
+    func = sym.data_augmentation_func
+
+    def spy(env=None, obs=None, actions=None):
+        obs2, act2 = func(env=env, obs=obs, actions=actions)
+        assert obs is not None and obs2 is not None and act2 is not None
+        sizes.append((obs.batch_size[0], obs2.batch_size[0], act2.shape[0]))
+        torch.testing.assert_close(obs2["policy"][obs.batch_size[0]:], S.mirror_policy(obs["policy"]))
+        return obs2, act2
+
+    sym.data_augmentation_func = spy
     before = {k: v.clone() for k, v in runner.alg.actor.state_dict().items()}
     fill_rollout(runner)
     stats = runner.alg.update()
+    alg = runner.alg
+    assert len(sizes) == alg.num_learning_epochs * alg.num_mini_batches
+    assert all(big == act == 2 * n for n, big, act in sizes)
     assert all(torch.isfinite(torch.tensor(v)) for v in stats.values())
     assert any(not torch.equal(before[k], v) for k, v in runner.alg.actor.state_dict().items())
