@@ -52,6 +52,9 @@ class TerrainCfg:
     """Width [m] over which the level patch blends into the bumps."""
     seed: int = 0
     """Seed of the terrain generator (the same terrain in every env)."""
+    spawn_spread: float = 3.0
+    """On rough ground, episodes start at x, y drawn U(+-value) [m] around the origin, so that envs (and evaluation
+    trials) take off and land on different bumps; flat ground ignores it."""
 
 
 @dataclass

@@ -300,8 +300,9 @@ class OmniJumpEnv(gym.Env):
 
     def _reset_idx(self, env_ids: torch.Tensor) -> None:
         """Start new episodes in ``env_ids``: state, commands, delays, buffers."""
-        ground = self.terrain(torch.zeros(int(env_ids.numel()), 2, device=self.device))
-        qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, ground)
+        t = self.cfg.terrain
+        spread = t.spawn_spread if t.type == "rough" else 0.0
+        qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, self.terrain, spread)
         self.backend.reset(env_ids, qpos, qvel)
         self.randomizer.resample_episode(env_ids)
         self.commands.resample(env_ids)

@@ -6,6 +6,8 @@ III-A) and written as per-env model fields of the backend; the actuation delay i
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 from omninet_robots import RobotSpec
 
@@ -87,19 +89,22 @@ class DomainRandomizer:
         self.delay_substeps[env_ids] = torch.round(delay_s / self.sim_dt).long()
 
     def initial_state(
-        self, env_ids: torch.Tensor, default_qpos: torch.Tensor, joint_range: torch.Tensor, ground_z: torch.Tensor
+        self, env_ids: torch.Tensor, default_qpos: torch.Tensor, joint_range: torch.Tensor,
+        ground: Callable[[torch.Tensor], torch.Tensor], xy_spread: float = 0.0,
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Initial (qpos, qvel) of ``env_ids``: the home pose with the configured noise; ``ground_z`` (n,) is the
-        terrain height under the spawn point."""
+        """Initial (qpos, qvel) of ``env_ids``: the home pose with the configured noise, x, y drawn U(+-r) with r
+        the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), raised by ``ground(xy)`` (n,), the
+        terrain height under the drawn spawn point (``xy`` (n, 2))."""
         c, n = self.cfg, int(env_ids.numel())
         qpos = default_qpos.expand(n, -1).clone()
-        qpos[:, 2] += ground_z
+        spread = max(c.init_xy_range, xy_spread)
+        if spread > 0:
+            qpos[:, :2] += self._u((n, 2), -spread, spread)
+        qpos[:, 2] += ground(qpos[:, :2])
         lo, hi = c.init_joint_scale
         if (lo, hi) != (1.0, 1.0):
             qpos[:, 7:] = qpos[:, 7:] * self._u((n, 12), lo, hi)
             qpos[:, 7:] = torch.maximum(torch.minimum(qpos[:, 7:], joint_range[:, 1]), joint_range[:, 0])
-        if c.init_xy_range > 0:
-            qpos[:, :2] += self._u((n, 2), -c.init_xy_range, c.init_xy_range)
         if c.init_yaw_range > 0:
             half = 0.5 * self._u((n,), -c.init_yaw_range, c.init_yaw_range)
             qpos[:, 3] = torch.cos(half)

@@ -181,6 +181,10 @@ class TrotRewardsCfg:
     lin_vel_z: RewardTerm = term(R.lin_vel_z, -2.0)
     """No bouncing."""
     stand_still: RewardTerm = term(R.stand_still, -0.1)
+    lin_vel_progress: RewardTerm = term(R.lin_vel_progress, 1.0)
+    """Planar velocity along the command / commanded speed, in [0, 1]: near the command the tracking kernel is flat
+    (0.33 of 0.4 m/s sideways still pays e^{-4 * 0.07^2} = 0.98), and without this term the trot went sideways at
+    0.8 of the commanded speed (docs/training.md, "The trot partner")."""
 
 
 REWARD_PRESETS: dict[str, type] = {
@@ -230,19 +234,31 @@ OMNI_COMMANDS = CommandsCfg(
 )
 """Command ranges of the ``omni`` stage."""
 
-OMNI_CURRICULUM = CurriculumCfg(
-    command_scale_start=0.15,  # v_x 0.3 m/s, yaw 0.5 rad/s: what the in-place policy's landings absorb
-    command_ramp_steps=500 * 24,  # 500 iterations of 24 steps
-    takeoff_assist=0.5,
-    takeoff_assist_steps=800 * 24,  # gone after 800 iterations
-    reward_stages=(
-        # stage 2 from iteration 1000: the tracking weights of flight_authors_track
-        (1000 * 24, {"lin_vel_tracking": 3.0, "ang_vel_tracking": 1.5}),
-        # stage 3 from iteration 1500: + the linear progress terms and the quiet stand of flight_authors_progress
-        (1500 * 24, {"lin_vel_progress": 1.5, "yaw_progress": 2.0, "stand_quiet": -1.0}),
-    ),
-)
-"""Schedules of the ``omni`` stage (``omninet_gym.curriculum``)."""
+STEPS_PER_ITERATION = 24
+"""Env steps per learning iteration of the training presets (``cpu``, ``omni``): the unit of the schedules."""
+
+
+def omni_curriculum(robot: str = "go2") -> CurriculumCfg:
+    """Schedules of the ``omni`` stage (``omninet_gym.curriculum``) on ``robot``: the reward stages begin at the
+    iterations of its spec's ``omni_schedule``."""
+    from omninet_robots import get_robot
+
+    at = get_robot(robot).omni_schedule
+    it = STEPS_PER_ITERATION
+    return CurriculumCfg(
+        command_scale_start=0.15,  # v_x 0.3 m/s, yaw 0.5 rad/s: what the in-place policy's landings absorb
+        command_ramp_steps=500 * it,  # 500 iterations
+        takeoff_assist=0.5,
+        takeoff_assist_steps=800 * it,  # gone after 800 iterations
+        reward_stages=(
+            # stage 2: the tracking weights of flight_authors_track
+            (at.tracking * it, {"lin_vel_tracking": 3.0, "ang_vel_tracking": 1.5}),
+            # stage 3: + the linear progress terms and the quiet stand of flight_authors_progress
+            (at.progress * it, {"lin_vel_progress": 1.5, "yaw_progress": 2.0, "stand_quiet": -1.0}),
+            # stage 4: a quiet stand (at -1.0 the stand command still bobbed the base 1.4 cm, feet lifting)
+            (at.quiet_stand * it, {"stand_quiet": -4.0}),
+        ),
+    )
 
 
 def make_cfg(task: str = "jump", robot: str = "go2", rewards: str | None = None, play: bool = False,
@@ -269,7 +285,7 @@ def with_commands(cfg: EnvCfg, stage: str) -> EnvCfg:
     elif stage == "omni":
         resampling = cfg.commands.resampling_time_s
         cfg.commands = dataclasses.replace(OMNI_COMMANDS, resampling_time_s=resampling)
-        cfg.curriculum = dataclasses.replace(OMNI_CURRICULUM)
+        cfg.curriculum = omni_curriculum(cfg.robot)
     return cfg
 
 

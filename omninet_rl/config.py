@@ -239,12 +239,12 @@ class TrainCfg:
         }
 
 
-def _paper() -> TrainCfg:
+def _paper(robot: str) -> TrainCfg:
     # paper III-A: 4096 envs, 5000 iterations; PPO values of docs/sources.md §S7; fp32 as the authors trained
     return TrainCfg(preset="paper", num_envs=4096, max_iterations=5000)
 
 
-def _cpu() -> TrainCfg:
+def _cpu(robot: str) -> TrainCfg:
     # Sized for a 2-core CPU; numbers and reasoning in docs/learner.md ("presets").
     # 1024 envs x 24 steps = 24 576 samples/iteration, mini-batches of 6 144, bf16 autocast for the update.
     cfg = TrainCfg(preset="cpu", num_envs=1024, max_iterations=1500, device="cpu")
@@ -252,18 +252,19 @@ def _cpu() -> TrainCfg:
     return cfg
 
 
-def _omni() -> TrainCfg:
+def _omni(robot: str) -> TrainCfg:
     # The omnidirectional chain on a CPU (docs/training.md): the cpu preset, started from the shipped jump policy
     # (a critic warm-up first), under the omni command stage (wide ranges, command curriculum, annealed take-off
     # assist) with the authors' reward weights (height paid in flight), their termination set and the history-window
-    # estimator frame. The schedules run by themselves over the iterations; --resume continues them.
-    cfg = _cpu()
+    # estimator frame. The schedules run by themselves over the iterations; --resume continues them. The stage
+    # iterations are the robot's (its spec's omni_schedule).
+    at = ROBOT_SPECS[robot].omni_schedule
+    cfg = _cpu(robot)
     cfg.preset = "omni"
-    cfg.max_iterations = 2500
+    cfg.max_iterations = at.total
     cfg.chain_total = True
-    # stage 3 (from iteration 1500, with the env's progress terms): a smaller entropy bonus; at 0.01 the action
-    # std had grown from 0.3 to 1.0 by iteration 1500
-    cfg.algorithm.entropy_coef_stages = [(1500, 0.0025)]
+    # a smaller entropy bonus with stage 3 (Go2: from 1500): at 0.01 the action std had grown from 0.3 to 1.0
+    cfg.algorithm.entropy_coef_stages = [(at.low_entropy, 0.0025)]
     cfg.save_interval = 25
     cfg.init_policy = "shipped"
     cfg.critic_warmup_iterations = 20
@@ -272,11 +273,11 @@ def _omni() -> TrainCfg:
     return cfg
 
 
-def _trot() -> TrainCfg:
+def _trot(robot: str) -> TrainCfg:
     # The trot partner on a CPU (docs/training.md "Trot"): the cpu preset's update at 512 envs (a trot needs fewer
     # samples per iteration than a jump), estimator x, y over the history window; with --init-policy a critic
     # warm-up first. The task stays a flag: python train.py --task trot --preset trot.
-    cfg = _cpu()
+    cfg = _cpu(robot)
     cfg.preset = "trot"
     cfg.task = "trot"
     cfg.num_envs = 512
@@ -291,7 +292,10 @@ def make_train_cfg(preset: str = "paper", **overrides: Any) -> TrainCfg:
     makers = {"paper": _paper, "cpu": _cpu, "omni": _omni, "trot": _trot}
     if preset not in makers:
         raise ValueError(f"unknown preset {preset!r}; valid: {list(makers)}")
-    cfg = makers[preset]()
+    robot = overrides.get("robot") or "go2"
+    if robot not in ROBOT_SPECS:
+        raise ValueError(f"unknown robot {robot!r}; valid robots: {sorted(ROBOT_SPECS)}")
+    cfg = makers[preset](robot)
     for key, value in overrides.items():
         if value is None:
             continue

@@ -5,7 +5,8 @@ actuators, of actions and of every 12-vector in observations, rewards and export
 written in that order (``robots/make_models.py``); ``omninet_gym.sim`` checks it when it loads a model.
 
 Numbers that are physical facts of the model (masses, joint ranges, torque limits) live in the MJCF and
-are read from the compiled model; this spec only holds what the controller layer chooses on top of it.
+are read from the compiled model; this spec only holds what the controller layer chooses on top of it, and the
+robot's training schedule.
 """
 
 from __future__ import annotations
@@ -57,6 +58,29 @@ SDK_ORDER: tuple[int, ...] = (3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8)
 
 
 @dataclasses.dataclass(frozen=True)
+class OmniSchedule:
+    """Learning iterations at which the ``omni`` training chain (``python train.py --task jump --preset omni``,
+    docs/training.md) changes stage on a robot. The chain's structure is the same on every robot; only these
+    iterations differ (on the Aliengo the Go2's stage 2 lost the forward and turning jumps, docs/training.md)."""
+
+    tracking: int = 1000
+    """Stage 2: the tracking weights of ``flight_authors_track`` (x3 / x1.5)."""
+    progress: int = 1500
+    """Stage 3: + the progress terms and the quiet stand of ``flight_authors_progress``."""
+    low_entropy: int = 1500
+    """The entropy bonus drops from 0.01 to 0.0025 (at ``total`` or later: never in the chain)."""
+    quiet_stand: int = 2500
+    """Stage 4: the quiet-stand weight x4 (``stand_quiet`` -4.0; at ``total`` or later: never in the chain)."""
+    total: int = 2900
+    """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.tracking <= self.progress < self.total or min(self.low_entropy, self.quiet_stand) < 0:
+            raise ValueError("OmniSchedule: need 0 <= tracking <= progress < total and low_entropy, quiet_stand >= 0, "
+                             f"got {self}")
+
+
+@dataclasses.dataclass(frozen=True)
 class RobotSpec:
     """A quadruped as the env and the learner see it."""
 
@@ -85,6 +109,8 @@ class RobotSpec:
     """Body-frame (left-front, left-rear) foot positions [m] of the pre-landing (extended stance) pose target."""
     ik_hip_angle: float
     """Hip angle [rad] (left +, right -) the pose targets use instead of the IK's own (the authors' choice)."""
+    omni_schedule: OmniSchedule = OmniSchedule()
+    """Stage iterations of the ``omni`` training chain on this robot."""
 
     @property
     def model_dir(self) -> Path:

@@ -197,15 +197,15 @@ def test_training_schedules_follow_the_step_counter():
     """The omni stage's schedules: command scale and take-off assist by step, the later stage's reward weights from
     their step on (without touching the config), and a resume (set_training_step) lands on the same values."""
     from omninet_gym.curriculum import assist_fraction, command_scale
-    from omninet_gym.tasks import OMNI_CURRICULUM
+    from omninet_gym.tasks import omni_curriculum
 
-    c = OMNI_CURRICULUM
+    c = omni_curriculum("go2")
     assert command_scale(c, 0) == pytest.approx(0.15) and command_scale(c, c.command_ramp_steps) == 1.0
     assert assist_fraction(c, 0) == pytest.approx(0.5) and assist_fraction(c, c.takeoff_assist_steps) == 0.0
     env = make_env("jump", "go2", num_envs=2, commands="omni", rewards="flight_authors")
     lin = env.reward_manager.terms["lin_vel_tracking"]
     assert lin.weight == 1.0
-    (stage2, _), (stage3, _) = c.reward_stages
+    (stage2, _), (stage3, _), (stage4, _) = c.reward_stages
     yaw = env.reward_manager.terms["yaw_progress"]  # a later stage's term, kept at weight 0 until its stage
     assert yaw.weight == 0.0
     env.set_training_step(stage2 - 2)  # the next step counts as stage2 - 1
@@ -220,6 +220,9 @@ def test_training_schedules_follow_the_step_counter():
     assert yaw.weight == 2.0 and env.reward_manager.terms["lin_vel_progress"].weight == 1.5
     assert env.reward_manager.terms["stand_quiet"].weight == -1.0
     assert lin.weight == 3.0  # stage 2's weights stay
+    env.set_training_step(stage4 - 1)
+    env.step(torch.zeros(2, 12))
+    assert env.reward_manager.terms["stand_quiet"].weight == -4.0 and yaw.weight == 2.0
 
 
 def test_progress_terms_pay_linearly_in_the_commanded_sense():

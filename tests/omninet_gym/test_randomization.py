@@ -207,3 +207,21 @@ def test_landing_starts_fall_from_above_and_only_in_their_share():
     assert 0.35 < falling.float().mean() < 0.65
     assert (vz[falling] > -2.6).all() and (vz[~falling].abs() < 1e-3).all()
     assert h[falling].mean() > h[~falling].mean() + 0.03
+
+
+def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
+    """On rough ground episodes start at x, y drawn over ``TerrainCfg.spawn_spread`` (different bumps per env) and
+    at the home height above the ground under that point; on flat ground every env starts at the origin."""
+    cfg = make_cfg("jump", "go2", play=True)
+    cfg.terrain = dataclasses.replace(cfg.terrain, type="rough", roughness=0.08, spawn_spread=2.0)
+    env = make_env("jump", "go2", num_envs=16, seed=3, cfg=cfg)
+    env.reset()
+    xy = env.state.base_pos[:, :2]
+    assert float(xy.abs().max()) <= 2.0 and float(xy.std(dim=0).min()) > 0.5
+    ground = env.terrain(xy)
+    assert float(ground.max() - ground.min()) > 0.02  # the envs stand on different heights of the bumps
+    home = float(env.default_qpos[2])
+    assert torch.allclose(env.state.base_pos[:, 2] - ground, torch.full((16,), home), atol=1e-4)
+    flat = make_env("jump", "go2", num_envs=4, seed=3, cfg=make_cfg("jump", "go2", play=True))
+    flat.reset()
+    assert float(flat.state.base_pos[:, :2].abs().max()) == 0.0

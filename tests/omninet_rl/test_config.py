@@ -15,7 +15,7 @@ def test_presets():
     assert paper.algorithm.estimator_beta == 0.5 and paper.num_steps_per_env == 24
     assert make_train_cfg("cpu", num_envs=64, seed=None).num_envs == 64  # None keeps the preset value
     omni, trot = make_train_cfg("omni"), make_train_cfg("trot")
-    assert omni.chain_total and omni.max_iterations == 2500 and omni.algorithm.entropy_coef_stages
+    assert omni.chain_total and omni.max_iterations == 2900 and omni.algorithm.entropy_coef_stages
     assert (trot.task, trot.num_envs, trot.critic_warmup_iterations) == ("trot", 512, 20)
     with pytest.raises(ValueError, match="use --task trot"):
         make_train_cfg("trot", task="jump")
@@ -23,6 +23,27 @@ def test_presets():
         d = cfg.to_rsl_rl()
         assert yaml.safe_load(yaml.safe_dump(d)) == d
         assert TrainCfg.from_dict(yaml.safe_load(yaml.safe_dump(cfg.to_dict()))).to_rsl_rl() == d
+
+
+def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
+    """The omni preset's learner stage, chain length and env reward stages come from ``RobotSpec.omni_schedule``:
+    the same preset structure on every robot, the numbers in each robot's spec."""
+    from omninet_robots import ROBOTS, OmniSchedule
+
+    from omninet_gym.tasks import STEPS_PER_ITERATION, make_cfg
+
+    for name, spec in ROBOTS.items():
+        at = spec.omni_schedule
+        cfg = make_train_cfg("omni", robot=name)
+        assert cfg.max_iterations == at.total and cfg.algorithm.entropy_coef_stages == [(at.low_entropy, 0.0025)]
+        stages = make_cfg("jump", name, commands="omni").curriculum.reward_stages
+        assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in (at.tracking, at.progress, at.quiet_stand)]
+        assert cfg.num_steps_per_env == STEPS_PER_ITERATION
+    assert ROBOTS["go2"].omni_schedule == OmniSchedule()  # the Go2 chain as trained (docs/training.md)
+    with pytest.raises(ValueError, match="OmniSchedule"):
+        OmniSchedule(tracking=1600, progress=1500)
+    with pytest.raises(ValueError, match="unknown robot"):
+        make_train_cfg("omni", robot="spot")
 
 
 def test_rsl_rl_dict_is_the_paper_architecture():
