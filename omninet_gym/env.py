@@ -8,6 +8,8 @@ env is its first obs of the new episode). ``omninet_rl.adapter`` turns this into
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -92,6 +94,8 @@ class OmniJumpEnv(gym.Env):
         self.action = torch.zeros(n, 12, device=dev)
         self.last_action = torch.zeros(n, 12, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)
+        self.feet_reach = max(math.hypot(x, y) for x, y, _ in self.robot.pre_landing_feet)
+        """Horizontal distance [m] of the stance feet from the base: spawns clear the ground within it."""
         self.xy_history = History(n, cfg.observations.history_length, 2, dev)
         """Base (x, y) of the frames in the history window, oldest first (``estimator_xy="window"``)."""
         self.common_step_counter = 0
@@ -302,7 +306,8 @@ class OmniJumpEnv(gym.Env):
         """Start new episodes in ``env_ids``: state, commands, delays, buffers."""
         t = self.cfg.terrain
         spread = t.spawn_spread if t.type == "rough" else 0.0
-        qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, self.terrain, spread)
+        ground = functools.partial(self.terrain.highest_within, radius=self.feet_reach)  # no foot inside a bump
+        qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, ground, spread)
         self.backend.reset(env_ids, qpos, qvel)
         self.randomizer.resample_episode(env_ids)
         self.commands.resample(env_ids)

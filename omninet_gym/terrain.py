@@ -67,6 +67,16 @@ class TerrainHeights:
         h11 = g[r0 + 1, c0 + 1]
         return (h00 * (1 - fu) + h01 * fu) * (1 - fv) + (h10 * (1 - fu) + h11 * fu) * fv
 
+    def highest_within(self, xy: torch.Tensor, radius: float, points: int = 8) -> torch.Tensor:
+        """Highest ground (n,) at the points ``xy`` (n, 2) and on a ring of ``points`` around each at ``radius``:
+        a robot whose feet lie within ``radius`` of its base, placed this high, starts with no foot in a bump."""
+        if self.flat or radius <= 0:
+            return self(xy)
+        a = torch.arange(points, device=xy.device, dtype=xy.dtype) * (2 * torch.pi / points)
+        ring = torch.stack((torch.cos(a), torch.sin(a)), dim=1) * radius
+        pts = torch.cat((xy[:, None, :], xy[:, None, :] + ring[None]), dim=1)
+        return self(pts).max(dim=1).values
+
     def inside(self, xy: torch.Tensor, margin: float = 1.0) -> torch.Tensor:
         """Whether points lie inside the terrain (always true on flat ground)."""
         if self.flat:

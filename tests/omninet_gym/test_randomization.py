@@ -211,7 +211,8 @@ def test_landing_starts_fall_from_above_and_only_in_their_share():
 
 def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
     """On rough ground episodes start at x, y drawn over ``TerrainCfg.spawn_spread`` (different bumps per env) and
-    at the home height above the ground under that point; on flat ground every env starts at the origin."""
+    at the home height above the highest ground within the feet's reach, so no foot starts inside a bump; on flat
+    ground every env starts at the origin."""
     cfg = make_cfg("jump", "go2", play=True)
     cfg.terrain = dataclasses.replace(cfg.terrain, type="rough", roughness=0.08, spawn_spread=2.0)
     env = make_env("jump", "go2", num_envs=16, seed=3, cfg=cfg)
@@ -221,7 +222,10 @@ def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
     ground = env.terrain(xy)
     assert float(ground.max() - ground.min()) > 0.02  # the envs stand on different heights of the bumps
     home = float(env.default_qpos[2])
-    assert torch.allclose(env.state.base_pos[:, 2] - ground, torch.full((16,), home), atol=1e-4)
+    lift = env.state.base_pos[:, 2] - home - ground  # the spawn clears the bumps around the base
+    assert float(lift.min()) >= -1e-4 and float(lift.max()) > 0.005
+    assert torch.allclose(env.state.base_pos[:, 2] - home, env.terrain.highest_within(xy, env.feet_reach), atol=1e-5)
+    assert float(env.state.foot_pos_w[:, :, 2].sub(env.terrain(env.state.foot_pos_w[:, :, :2])).min()) > 0.0
     flat = make_env("jump", "go2", num_envs=4, seed=3, cfg=make_cfg("jump", "go2", play=True))
     flat.reset()
     assert float(flat.state.base_pos[:, :2].abs().max()) == 0.0
