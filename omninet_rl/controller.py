@@ -85,6 +85,11 @@ class SwitchCfg:
     """With a trot policy: False (default) keeps the jump policy on the ground between the continuous jumps of a
     held jump request (its own landings and stand; the trot policy takes over when the request ends); True hands
     every landing to the trot policy (the h_est gait rule alone). docs/play.md has the measured difference."""
+    handover_settle_steps: int = 25
+    """After a jump (its switch, or a withdrawn request's return to STAND) the jump policy keeps the robot, on the
+    stand command, for this many steps (0.5 s) before the trot policy may take over: handed over at once, the trot
+    policy got robots still carrying a jump's momentum or mid-push (paper demo: 5-8 falls in 30 trials with 0, none
+    with 25; docs/play.md)."""
 
 
 @dataclass
@@ -139,6 +144,8 @@ class SwitchStateMachine:
         self.min_steps: list[list[int]] = [[] for _ in range(n)]
         """Per robot: the inflection (minimum) step that each switch confirmed (or the zone end)."""
         self.stand_steps = np.full(n, self.cfg.min_stand_steps, np.int64)
+        self.since_jump = np.full(n, np.iinfo(np.int64).max // 2, np.int64)
+        """Steps on the ground since the last jump ended (large: no jump yet), for ``handover_settle_steps``."""
 
     def reset(self, env_ids: np.ndarray | list[int] | None = None) -> None:
         """Back to STAND (episode restart of those robots)."""
@@ -151,6 +158,7 @@ class SwitchStateMachine:
         self.min_step[ids] = -1
         self.armed[ids] = True
         self.stand_steps[ids] = self.cfg.min_stand_steps
+        self.since_jump[ids] = np.iinfo(np.int64).max // 2
 
     def _enter(self, mask: np.ndarray, mode: Mode) -> None:
         self.mode[mask] = int(mode)
@@ -224,6 +232,9 @@ class SwitchStateMachine:
         # which net, with which command
         on_ground = self.mode == int(Mode.STAND)
         trot = on_ground & self.have_trot & ~(h_ok & (h >= c.gait_switch_height)) & (~want_jump | c.trot_between_jumps)
+        self.since_jump = np.where(on_ground, self.since_jump + 1, 0)
+        settling = (self.net == int(Net.JUMP)) & (self.since_jump <= c.handover_settle_steps) & ~want_jump
+        trot &= ~settling  # a request just ended: the jump policy settles its last landing first
         net = np.where(trot, int(Net.TROT), int(Net.JUMP))
         changed = net != self.net
         for i in np.flatnonzero(changed):

@@ -169,6 +169,7 @@ SCRIPTS: dict[str, tuple[Segment, ...]] = {
         _seg("trot", 2.0, vx=0.6),
         _seg("stand", 1.0),
     ),
+    "stand": (_seg("stand", 5.0),),  # the stand command alone for 5 s: base height std and falls
     "stand-jump": (  # a quiet stand, jumps on command, and the stand again (score with evaluate --script)
         _seg("stand", 3.5),
         _seg("up jump 0.50", 2.0, height=0.50),

@@ -50,7 +50,7 @@ def touchdown_step(outs) -> int:
 
 def test_clean_jump_switches_right_after_the_landing_minimum():
     trace, i_min = clean_jump()
-    sm, outs = run(trace, cfg=SwitchCfg(min_stand_steps=100, trot_between_jumps=True))
+    sm, outs = run(trace, cfg=SwitchCfg(min_stand_steps=100, trot_between_jumps=True, handover_settle_steps=0))
     assert sm.min_steps == [[i_min]]
     assert sm.switch_steps == [[i_min + 1]]  # the first sample 5 mm above the minimum confirms it
     modes = np.array([o.mode[0] for o in outs])
@@ -159,6 +159,20 @@ def test_no_takeoff_timeout_abort_and_nan_estimates():
     # NaN estimates (agents without an estimator) never switch anything
     sm, outs = run([float("nan")] * 20)
     assert all(o.mode[0] == Mode.JUMP for o in outs) and sm.switch_steps == [[]]
+
+
+def test_trot_takes_over_only_after_the_settle_window():
+    """``handover_settle_steps``: when a jump request ends, the jump policy keeps the robot on the stand command for
+    the window, then the trot policy takes over; robots that never jumped trot at once."""
+    trace, i_min = clean_jump()
+    sm = SwitchStateMachine(1, SwitchCfg(handover_settle_steps=5))
+    outs = [sm.update(np.array([h]), JUMP_CMD) for h in trace[: i_min + 2]]  # up to the switch
+    assert outs[-1].mode[0] == Mode.STAND and outs[-1].net[0] == Net.JUMP
+    nets = [sm.update(np.array([0.32]), STAND_CMD).net[0] for _ in range(6)]
+    assert nets == [Net.JUMP] * 4 + [Net.TROT] * 2
+    sm = SwitchStateMachine(1, SwitchCfg(handover_settle_steps=5))
+    assert sm.update(np.array([0.32]), STAND_CMD).net[0] == Net.TROT
+    assert SwitchCfg().handover_settle_steps == 25
 
 
 def test_batched_robots_are_independent():
