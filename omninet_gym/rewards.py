@@ -58,19 +58,14 @@ def ang_vel_tracking(env: OmniJumpEnv, coef: float = 4.0) -> torch.Tensor:
     return torch.exp(-coef * (env.commands.command[:, 2] - env.state.base_ang_vel_b[:, 2]) ** 2)
 
 
-def lin_vel_progress(env: OmniJumpEnv, min_command: float = 0.1, symmetric: bool = False) -> torch.Tensor:
-    """Planar velocity along the commanded direction as a fraction r of the commanded speed, clipped to [0, 1]
+def lin_vel_progress(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
+    """Planar velocity along the commanded direction as a fraction of the commanded speed, clipped to [0, 1]
     (shaping option, not in Table I). Unlike the exponential tracking kernel, whose gradient vanishes once the
-    commanded speed is far above what the policy reaches (e^{-4 * 1.2^2} = 0.003), it pays every m/s gained.
-    ``symmetric``: 1 - |1 - r| instead, which falls again above the command: a gait's speed swings within a
-    stride, and the one-sided clip then pays a mean above the command (a trot went 1.37 x sideways)."""
+    commanded speed is far above what the policy reaches (e^{-4 * 1.2^2} = 0.003), it pays every m/s gained."""
     v = quat_rotate_inverse(yaw_quat(env.state.yaw), env.state.base_lin_vel_w)[:, :2]
     cmd = env.commands.command[:, :2]
     speed_sq = (cmd * cmd).sum(dim=1)  # (v . v*/|v*|) / |v*| = v . v* / |v*|^2
-    r = (v * cmd).sum(dim=1) / speed_sq.clamp_min(1e-12)
-    if symmetric:
-        r = 1.0 - (1.0 - r).abs()
-    return r.clamp(0.0, 1.0) * (speed_sq > min_command**2)
+    return ((v * cmd).sum(dim=1) / speed_sq.clamp_min(1e-12)).clamp(0.0, 1.0) * (speed_sq > min_command**2)
 
 
 def yaw_progress(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:

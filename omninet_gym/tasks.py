@@ -181,11 +181,11 @@ class TrotRewardsCfg:
     lin_vel_z: RewardTerm = term(R.lin_vel_z, -2.0)
     """No bouncing."""
     stand_still: RewardTerm = term(R.stand_still, -0.1)
-    lin_vel_progress: RewardTerm = term(R.lin_vel_progress, 1.0, symmetric=True)
-    """Planar velocity along the command / commanded speed, peaking at the command: near the command the tracking
-    kernel is flat (0.33 of 0.4 m/s sideways still pays e^{-4 * 0.07^2} = 0.98), and without this term the trot
-    went sideways at 0.8 of the commanded speed; one-sided (clipped at 1) it overshot, 1.24-1.37 x sideways
-    (docs/training.md, "The trot partner")."""
+    lin_vel_progress: RewardTerm = term(R.lin_vel_progress, 1.0)
+    """Planar velocity along the command / commanded speed, in [0, 1]: near the command the tracking kernel is flat
+    (0.33 of 0.4 m/s sideways still pays e^{-4 * 0.07^2} = 0.98), and without this term the trot went sideways at
+    0.8 of the commanded speed. Trained long with it the trot overshoots sideways (1.24-1.37 x after 300
+    iterations; the shipped policy is 51 iterations in: docs/training.md, "The trot partner")."""
 
 
 REWARD_PRESETS: dict[str, type] = {

@@ -20,11 +20,8 @@ HELD = 1e9
 
 def _trot_commands(resampling_time_s: float = 10.0) -> CommandsCfg:
     # the trot partner is always commanded "no jump" (paper III-D: the jump and height terms removed)
-    # lateral range past the 0.4 m/s the controller commands (the default +-0.5 left it near the edge); zero planar
-    # velocity in 25 % and zero yaw rate in 40 % of the draws (a stand in 10 %): the controller's stands are the
-    # trot policy's, and with almost no stand draws it drifted 0.1-0.2 m/s standing
-    return CommandsCfg(stand_probability=1.0, min_speed=0.1, lin_vel_y=(-0.6, 0.6), zero_velocity_probability=0.25,
-                       zero_yaw_probability=0.4, resampling_time_s=resampling_time_s)
+    # lateral range past the 0.4 m/s the controller commands (the default +-0.5 left it near the edge)
+    return CommandsCfg(stand_probability=1.0, min_speed=0.1, lin_vel_y=(-0.6, 0.6), resampling_time_s=resampling_time_s)
 
 
 def _play_terminations() -> TerminationsCfg:

@@ -243,6 +243,8 @@ def test_progress_terms_pay_linearly_in_the_commanded_sense():
     env.state.base_ang_vel_b[:, 2] = torch.tensor([0.5, -6.0, -1.0, 1.0])
     assert R.lin_vel_progress(env).tolist() == pytest.approx([0.4, 0.25, 0.0, 0.0], abs=1e-5)
     assert R.yaw_progress(env).tolist() == pytest.approx([0.25, 1.0, 0.0, 0.0], abs=1e-6)
+    env.commands.command[:, :2] = torch.tensor([[1.0, 0.0], [0.0, -0.2], [0.5, 0.0], [2.0, 0.0]])
+    assert R.lin_vel_progress(env).tolist() == pytest.approx([0.8, 1.0, 0.0, 0.5], abs=1e-5)  # capped at 1
 
 
 def test_stand_quiet_counts_lifted_feet_and_bobbing_on_stand_commands_only():
