@@ -47,7 +47,7 @@ class TerrainCfg:
     bump_scale: float = 0.4
     """Horizontal length scale [m] of the bumps."""
     flat_radius: float = 0.0
-    """Radius [m] of a level patch around the spawn point (0: none, jumps take off and land on the bumps)."""
+    """Radius [m] of a level patch around the origin (0: none, jumps take off and land on the bumps)."""
     flat_blend: float = 0.1
     """Width [m] over which the level patch blends into the bumps."""
     seed: int = 0

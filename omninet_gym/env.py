@@ -16,7 +16,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
-from omninet_robots import JOINT_NAMES, check_motor, get_robot
+from omninet_robots import FOOT_NAMES, JOINT_NAMES, check_motor, get_robot
 from tensordict import TensorDict
 
 from .commands import CommandManager
@@ -37,6 +37,14 @@ from .torch_utils import normalize_device, single_threaded
 
 OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_scan")
 """Observation group names, in the order they appear in the TensorDict."""
+
+def _feet_reach(model: mujoco.MjModel, foot_radius: float) -> float:
+    """Largest horizontal distance [m] of a foot sphere's edge from the base at the home keyframe."""
+    d = mujoco.MjData(model)
+    d.qpos[:] = model.key_qpos[0]
+    mujoco.mj_kinematics(model, d)
+    return max(math.hypot(*(d.site(f).xpos[:2] - d.qpos[:2])) for f in FOOT_NAMES) + foot_radius
+
 
 class OmniJumpEnv(gym.Env):
     """N quadrupeds jumping (or trotting) to commands, stepped together."""
@@ -94,8 +102,9 @@ class OmniJumpEnv(gym.Env):
         self.action = torch.zeros(n, 12, device=dev)
         self.last_action = torch.zeros(n, 12, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)
-        self.feet_reach = max(math.hypot(x, y) for x, y, _ in self.robot.pre_landing_feet)
-        """Horizontal distance [m] of the stance feet from the base: spawns clear the ground within it."""
+        self.feet_reach = _feet_reach(self.model, self.robot.foot_radius)
+        """Horizontal reach [m] of the feet from the base at the home pose: rough-ground spawns clear the ground
+        within it."""
         self.xy_history = History(n, cfg.observations.history_length, 2, dev)
         """Base (x, y) of the frames in the history window, oldest first (``estimator_xy="window"``)."""
         self.common_step_counter = 0

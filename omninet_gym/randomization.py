@@ -93,8 +93,8 @@ class DomainRandomizer:
         ground: Callable[[torch.Tensor], torch.Tensor], xy_spread: float = 0.0,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Initial (qpos, qvel) of ``env_ids``: the home pose with the configured noise, x, y drawn U(+-r) with r
-        the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), raised by ``ground(xy)`` (n,), the
-        terrain height under the drawn spawn point (``xy`` (n, 2))."""
+        the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), raised by ``ground(xy)`` (n,): the
+        ground height a spawn at ``xy`` (n, 2) must clear."""
         c, n = self.cfg, int(env_ids.numel())
         qpos = default_qpos.expand(n, -1).clone()
         spread = max(c.init_xy_range, xy_spread)

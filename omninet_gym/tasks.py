@@ -251,14 +251,14 @@ def omni_curriculum(robot: str = "go2") -> CurriculumCfg:
         command_ramp_steps=500 * it,  # 500 iterations
         takeoff_assist=0.5,
         takeoff_assist_steps=800 * it,  # gone after 800 iterations
-        reward_stages=(
+        reward_stages=tuple(stage for stage in (
             # stage 2: the tracking weights of flight_authors_track
             (at.tracking * it, {"lin_vel_tracking": 3.0, "ang_vel_tracking": 1.5}),
             # stage 3: + the linear progress terms and the quiet stand of flight_authors_progress
             (at.progress * it, {"lin_vel_progress": 1.5, "yaw_progress": 2.0, "stand_quiet": -1.0}),
-            # stage 4: a quiet stand (at -1.0 the stand command still bobbed the base 1.4 cm, feet lifting)
-            (at.quiet_stand * it, {"stand_quiet": -4.0}),
-        ),
+            # stage 4: a quiet stand (at -1.0 the stand command still lifted the feet 28 % of the time)
+            None if at.quiet_stand is None else (at.quiet_stand * it, {"stand_quiet": -4.0}),
+        ) if stage is not None),
     )
 
 

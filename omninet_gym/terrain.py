@@ -1,8 +1,9 @@
 """Ground geometry: the flat plane or a rough height field, and terrain-height lookups in torch.
 
-Every env has its own simulated world, so all envs share one terrain and spawn at the origin. The rough
-height field is generated here at load time (smooth random bumps with a flat patch around the spawn
-point) and written into the model, so no terrain asset ships or downloads. ``TerrainHeights`` answers
+Every env has its own simulated world, so all envs share one terrain; on flat ground they spawn at the origin,
+on rough ground spread over ``TerrainCfg.spawn_spread`` (so they meet different bumps). The rough
+height field is generated here at load time (smooth random bumps, optionally with a flat patch around the
+origin) and written into the model, so no terrain asset ships or downloads. ``TerrainHeights`` answers
 "how high is the ground at (x, y)" for the height scan, foot heights and base height above ground.
 """
 
@@ -32,7 +33,7 @@ def generate_heights(cfg: TerrainCfg, nrow: int, ncol: int, size_x: float, size_
     smooth -= smooth.min()
     peak = smooth.max()
     heights = smooth / peak * cfg.roughness if peak > 0 else smooth
-    # level patch (at the mean height) around the spawn point, blended over flat_blend
+    # level patch (at the mean height) around the origin, blended over flat_blend
     r = np.hypot(xs[None, :], ys[:, None])
     blend = np.clip((r - cfg.flat_radius) / max(cfg.flat_blend, 1e-6), 0.0, 1.0)
     level = float(heights.mean())
@@ -69,7 +70,8 @@ class TerrainHeights:
 
     def highest_within(self, xy: torch.Tensor, radius: float, points: int = 8) -> torch.Tensor:
         """Highest ground (n,) at the points ``xy`` (n, 2) and on a ring of ``points`` around each at ``radius``:
-        a robot whose feet lie within ``radius`` of its base, placed this high, starts with no foot in a bump."""
+        placed this high, a robot whose feet lie within ``radius`` of its base starts with its feet clear of the
+        bumps up to what the ring samples miss (bumps are 0.4 m wide, the ring's gaps about 0.25 m)."""
         if self.flat or radius <= 0:
             return self(xy)
         a = torch.arange(points, device=xy.device, dtype=xy.dtype) * (2 * torch.pi / points)

@@ -264,7 +264,7 @@ def _omni(robot: str) -> TrainCfg:
     cfg.max_iterations = at.total
     cfg.chain_total = True
     # a smaller entropy bonus with stage 3 (Go2: from 1500): at 0.01 the action std had grown from 0.3 to 1.0
-    cfg.algorithm.entropy_coef_stages = [(at.low_entropy, 0.0025)]
+    cfg.algorithm.entropy_coef_stages = [] if at.low_entropy is None else [(at.low_entropy, 0.0025)]
     cfg.save_interval = 25
     cfg.init_policy = "shipped"
     cfg.critic_warmup_iterations = 20

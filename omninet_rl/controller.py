@@ -89,7 +89,8 @@ class SwitchCfg:
     """After a jump (its switch, or a withdrawn request's return to STAND) the jump policy keeps the robot, on the
     stand command, for this many steps (0.5 s) before the trot policy may take over: handed over at once, the trot
     policy got robots still carrying a jump's momentum or mid-push (paper demo: 5-8 falls in 30 trials with 0, none
-    with 25; docs/play.md)."""
+    at a hand-over with 25; docs/play.md). It applies once the request has ended, not between held jumps with
+    ``trot_between_jumps``."""
 
 
 @dataclass
@@ -145,7 +146,8 @@ class SwitchStateMachine:
         """Per robot: the inflection (minimum) step that each switch confirmed (or the zone end)."""
         self.stand_steps = np.full(n, self.cfg.min_stand_steps, np.int64)
         self.since_jump = np.full(n, np.iinfo(np.int64).max // 2, np.int64)
-        """Steps on the ground since the last jump ended (large: no jump yet), for ``handover_settle_steps``."""
+        """Steps in STAND since the robot last left it (a jump, or a request withdrawn before take-off; large: never),
+        for ``handover_settle_steps``."""
 
     def reset(self, env_ids: np.ndarray | list[int] | None = None) -> None:
         """Back to STAND (episode restart of those robots)."""

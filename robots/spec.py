@@ -67,17 +67,18 @@ class OmniSchedule:
     """Stage 2: the tracking weights of ``flight_authors_track`` (x3 / x1.5)."""
     progress: int = 1500
     """Stage 3: + the progress terms and the quiet stand of ``flight_authors_progress``."""
-    low_entropy: int = 1500
-    """The entropy bonus drops from 0.01 to 0.0025 (at ``total`` or later: never in the chain)."""
-    quiet_stand: int = 2500
-    """Stage 4: the quiet-stand weight x4 (``stand_quiet`` -4.0; at ``total`` or later: never in the chain)."""
+    low_entropy: int | None = 1500
+    """The entropy bonus drops from 0.01 to 0.0025 (None: never, also on a fine-tune past the chain's end)."""
+    quiet_stand: int | None = 2500
+    """Stage 4: the quiet-stand weight x4 (``stand_quiet`` -4.0; None: never)."""
     total: int = 2900
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
 
     def __post_init__(self) -> None:
-        if not 0 <= self.tracking <= self.progress < self.total or min(self.low_entropy, self.quiet_stand) < 0:
-            raise ValueError("OmniSchedule: need 0 <= tracking <= progress < total and low_entropy, quiet_stand >= 0, "
-                             f"got {self}")
+        later = [v for v in (self.low_entropy, self.quiet_stand) if v is not None]
+        if not 0 <= self.tracking <= self.progress < self.total or any(v < 0 for v in later):
+            raise ValueError("OmniSchedule: need 0 <= tracking <= progress < total and the later stages >= 0 or "
+                             f"None, got {self}")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -225,7 +225,8 @@ def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
     lift = env.state.base_pos[:, 2] - home - ground  # the spawn clears the bumps around the base
     assert float(lift.min()) >= -1e-4 and float(lift.max()) > 0.005
     assert torch.allclose(env.state.base_pos[:, 2] - home, env.terrain.highest_within(xy, env.feet_reach), atol=1e-5)
-    assert float(env.state.foot_pos_w[:, :, 2].sub(env.terrain(env.state.foot_pos_w[:, :, :2])).min()) > 0.0
+    clearance = env.state.foot_pos_w[:, :, 2] - env.terrain(env.state.foot_pos_w[:, :, :2])  # foot centres
+    assert float(clearance.min()) > 0.5 * env.robot.foot_radius  # no foot sphere starts deep in a bump
     flat = make_env("jump", "go2", num_envs=4, seed=3, cfg=make_cfg("jump", "go2", play=True))
     flat.reset()
     assert float(flat.state.base_pos[:, :2].abs().max()) == 0.0

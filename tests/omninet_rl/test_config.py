@@ -35,10 +35,15 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
     for name, spec in ROBOTS.items():
         at = spec.omni_schedule
         cfg = make_train_cfg("omni", robot=name)
-        assert cfg.max_iterations == at.total and cfg.algorithm.entropy_coef_stages == [(at.low_entropy, 0.0025)]
+        entropy = [] if at.low_entropy is None else [(at.low_entropy, 0.0025)]
+        assert cfg.max_iterations == at.total and cfg.algorithm.entropy_coef_stages == entropy
         stages = make_cfg("jump", name, commands="omni").curriculum.reward_stages
-        assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in (at.tracking, at.progress, at.quiet_stand)]
+        starts = [i for i in (at.tracking, at.progress, at.quiet_stand) if i is not None]
+        assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in starts]
         assert cfg.num_steps_per_env == STEPS_PER_ITERATION
+    # a stage the robot does not take stays off on a fine-tune past the chain's end too
+    assert ROBOTS["aliengo"].omni_schedule.quiet_stand is None
+    assert make_train_cfg("omni", robot="aliengo").algorithm.entropy_coef_stages == []
     assert ROBOTS["go2"].omni_schedule == OmniSchedule()  # the Go2 chain as trained (docs/training.md)
     with pytest.raises(ValueError, match="OmniSchedule"):
         OmniSchedule(tracking=1600, progress=1500)
