@@ -38,6 +38,7 @@ from .torch_utils import normalize_device, single_threaded
 OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_scan")
 """Observation group names, in the order they appear in the TensorDict."""
 
+
 def _feet_reach(model: mujoco.MjModel, foot_radius: float) -> float:
     """Largest horizontal distance [m] of a foot sphere's edge from the base at the home keyframe."""
     d = mujoco.MjData(model)

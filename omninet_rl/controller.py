@@ -53,6 +53,10 @@ MODE_NAMES = {Mode.STAND: "stand", Mode.JUMP: "jump", Mode.LANDING: "landing"}
 NET_NAMES = {Net.JUMP: "jump", Net.TROT: "trot"}
 
 
+NEVER_JUMPED = np.iinfo(np.int64).max // 2
+"""``SwitchStateMachine.stand_steps`` of a robot that has not jumped since its reset."""
+
+
 @dataclass
 class SwitchCfg:
     """Thresholds of the switching state machine (paper Sec. II-C and III-D; docs/sources.md §S11 #26)."""
@@ -144,10 +148,9 @@ class SwitchStateMachine:
         """Per robot: the steps at which the jump -> stand switch happened."""
         self.min_steps: list[list[int]] = [[] for _ in range(n)]
         """Per robot: the inflection (minimum) step that each switch confirmed (or the zone end)."""
-        self.stand_steps = np.full(n, self.cfg.min_stand_steps, np.int64)
-        self.since_jump = np.full(n, np.iinfo(np.int64).max // 2, np.int64)
-        """Steps in STAND since the robot last left it (a jump, or a request withdrawn before take-off; large: never),
-        for ``handover_settle_steps``."""
+        self.stand_steps = np.full(n, NEVER_JUMPED, np.int64)
+        """Steps in STAND since the last jump ended (its switch, or a request withdrawn before take-off), for
+        ``min_stand_steps`` and ``handover_settle_steps``; ``NEVER_JUMPED`` until the first jump."""
 
     def reset(self, env_ids: np.ndarray | list[int] | None = None) -> None:
         """Back to STAND (episode restart of those robots)."""
@@ -159,8 +162,7 @@ class SwitchStateMachine:
         self.run_min[ids] = np.inf
         self.min_step[ids] = -1
         self.armed[ids] = True
-        self.stand_steps[ids] = self.cfg.min_stand_steps
-        self.since_jump[ids] = np.iinfo(np.int64).max // 2
+        self.stand_steps[ids] = NEVER_JUMPED
 
     def _enter(self, mask: np.ndarray, mode: Mode) -> None:
         self.mode[mask] = int(mode)
@@ -234,8 +236,7 @@ class SwitchStateMachine:
         # which net, with which command
         on_ground = self.mode == int(Mode.STAND)
         trot = on_ground & self.have_trot & ~(h_ok & (h >= c.gait_switch_height)) & (~want_jump | c.trot_between_jumps)
-        self.since_jump = np.where(on_ground, self.since_jump + 1, 0)
-        settling = (self.net == int(Net.JUMP)) & (self.since_jump <= c.handover_settle_steps) & ~want_jump
+        settling = (self.net == int(Net.JUMP)) & (self.stand_steps < c.handover_settle_steps) & ~want_jump
         trot &= ~settling  # a request just ended: the jump policy settles its last landing first
         net = np.where(trot, int(Net.TROT), int(Net.JUMP))
         changed = net != self.net

@@ -225,8 +225,13 @@ def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
     lift = env.state.base_pos[:, 2] - home - ground  # the spawn clears the bumps around the base
     assert float(lift.min()) >= -1e-4 and float(lift.max()) > 0.005
     assert torch.allclose(env.state.base_pos[:, 2] - home, env.terrain.highest_within(xy, env.feet_reach), atol=1e-5)
+    # no foot sphere starts inside a bump: on 15 cm bumps over 128 spawns, raising by the ground under the base
+    # alone leaves a foot centre 4 mm above the ground (the sphere 18 mm deep); clearing the feet's reach, >= 20 mm
+    cfg.terrain = dataclasses.replace(cfg.terrain, roughness=0.15, spawn_spread=3.0)
+    env = make_env("jump", "go2", num_envs=128, seed=3, cfg=cfg)
+    env.reset()
     clearance = env.state.foot_pos_w[:, :, 2] - env.terrain(env.state.foot_pos_w[:, :, :2])  # foot centres
-    assert float(clearance.min()) > 0.5 * env.robot.foot_radius  # no foot sphere starts deep in a bump
+    assert float(clearance.min()) > env.robot.foot_radius - 0.002
     flat = make_env("jump", "go2", num_envs=4, seed=3, cfg=make_cfg("jump", "go2", play=True))
     flat.reset()
     assert float(flat.state.base_pos[:, :2].abs().max()) == 0.0
