@@ -24,7 +24,7 @@ from .config import CurriculumCfg, EnvCfg
 from .curriculum import assist_fraction, assist_velocity, command_scale, reward_weights, scheduled_terms
 from .deployment import deployment_info
 from .jump import JumpTracker
-from .kinematics import IKTargetsCfg, phase_pose_targets
+from .kinematics import IKTargetsCfg, LegKinematics, phase_pose_targets
 from .motors import motor_limits
 from .observations import POLICY_LAYOUT, HeightScan, History, estimator_target, policy_obs
 from .randomization import DomainRandomizer
@@ -103,6 +103,7 @@ class OmniJumpEnv(gym.Env):
         self.action = torch.zeros(n, 12, device=dev)
         self.last_action = torch.zeros(n, 12, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)
+        self.leg_kinematics = LegKinematics.from_spec(self.robot)
         self.feet_reach = _feet_reach(self.model, self.robot.foot_radius)
         """Horizontal reach [m] of the feet from the base at the home pose: rough-ground spawns clear the ground
         within it."""
@@ -316,7 +317,7 @@ class OmniJumpEnv(gym.Env):
         """Start new episodes in ``env_ids``: state, commands, delays, buffers."""
         t = self.cfg.terrain
         spread = t.spawn_spread if t.type == "rough" else 0.0
-        ground = functools.partial(self.terrain.highest_within, radius=self.feet_reach)  # no foot inside a bump
+        ground = functools.partial(self._spawn_lift, home_z=float(self.default_qpos[2]))  # no foot inside a bump
         qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, ground, spread)
         self.backend.reset(env_ids, qpos, qvel)
         self.randomizer.resample_episode(env_ids)
@@ -330,6 +331,11 @@ class OmniJumpEnv(gym.Env):
         self._refresh_state(env_ids)
         frame = self._policy_frame()
         self.history.fill(env_ids, frame[env_ids])
+
+    def _spawn_lift(self, qpos: torch.Tensor, home_z: float) -> torch.Tensor:
+        """How far to raise spawns ``qpos`` so their feet clear the ground (``TerrainHeights.spawn_lift``)."""
+        return self.terrain.spawn_lift(qpos, self.leg_kinematics.fk(qpos[:, 7:]), home_z, self.robot.foot_radius,
+                                       self.feet_reach)
 
     def _refresh_state(self, env_ids: torch.Tensor) -> None:
         """Re-read the simulator state after a reset or a state write of ``env_ids``. One full read: a reset

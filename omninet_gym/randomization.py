@@ -93,14 +93,14 @@ class DomainRandomizer:
         ground: Callable[[torch.Tensor], torch.Tensor], xy_spread: float = 0.0,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Initial (qpos, qvel) of ``env_ids``: the home pose with the configured noise, x, y drawn U(+-r) with r
-        the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), raised by ``ground(xy)`` (n,): the
-        ground height a spawn at ``xy`` (n, 2) must clear."""
+        the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), raised by ``ground(qpos)`` (n,): how
+        far the spawned pose (n, 7 + 12; joints and heading drawn) must rise above the home height to clear the
+        ground."""
         c, n = self.cfg, int(env_ids.numel())
         qpos = default_qpos.expand(n, -1).clone()
         spread = max(c.init_xy_range, xy_spread)
         if spread > 0:
             qpos[:, :2] += self._u((n, 2), -spread, spread)
-        qpos[:, 2] += ground(qpos[:, :2])
         lo, hi = c.init_joint_scale
         if (lo, hi) != (1.0, 1.0):
             qpos[:, 7:] = qpos[:, 7:] * self._u((n, 12), lo, hi)
@@ -110,6 +110,7 @@ class DomainRandomizer:
             qpos[:, 3] = torch.cos(half)
             qpos[:, 4:6] = 0.0
             qpos[:, 6] = torch.sin(half)
+        qpos[:, 2] += ground(qpos)
         qvel = torch.zeros(n, 18, device=self.device)
         if c.init_base_velocity > 0:
             qvel[:, :6] = self._u((n, 6), -c.init_base_velocity, c.init_base_velocity)

@@ -152,6 +152,18 @@ class FlightAuthorsProgressPoseJumpRewardsCfg(FlightAuthorsProgressJumpRewardsCf
 
 
 @dataclass
+class FlightAuthorsProgressTuckJumpRewardsCfg(FlightAuthorsProgressJumpRewardsCfg):
+    """``flight_authors_progress`` with the paper's aerial IK pose term alone, at -0.3 (option for the tuck): the
+    legs fold towards the aerial foot targets while the robot rises. Without the pre-landing term, which at
+    -0.1 pulled the legs back to the extended stance early in the descent (docs/training.md, "Pose terms")."""
+
+    joint_angle_aerial: RewardTerm = term(R.joint_angle_aerial, -0.3)
+    """Pose: sum |q - q^air| (flight, rising)."""
+    joint_angle_prelanding: RewardTerm = term(R.joint_angle_prelanding, 0.0)
+    """Off."""
+
+
+@dataclass
 class ShapedJumpRewardsCfg(FlightLowPoseJumpRewardsCfg):
     """``flight_lowpose`` plus an upward-velocity bonus (shaping option against the standing collapse)."""
 
@@ -197,6 +209,7 @@ REWARD_PRESETS: dict[str, type] = {
     "flight_authors_track": FlightAuthorsTrackJumpRewardsCfg,
     "flight_authors_progress": FlightAuthorsProgressJumpRewardsCfg,
     "flight_authors_progress_pose": FlightAuthorsProgressPoseJumpRewardsCfg,
+    "flight_authors_progress_tuck": FlightAuthorsProgressTuckJumpRewardsCfg,
     "shaped": ShapedJumpRewardsCfg,
     "authors": AuthorsJumpRewardsCfg,
     "trot": TrotRewardsCfg,

@@ -79,6 +79,22 @@ class TerrainHeights:
         pts = torch.cat((xy[:, None, :], xy[:, None, :] + ring[None]), dim=1)
         return self(pts).max(dim=1).values
 
+    def spawn_lift(self, qpos: torch.Tensor, feet_b: torch.Tensor, home_z: float, foot_radius: float, reach: float,
+                   margin: float = 0.002) -> torch.Tensor:
+        """How far (n,) to raise spawns ``qpos`` (n, 7 + 12) above the home height so that no foot starts inside
+        a bump: clear of the highest ground within the home pose's ``reach`` of the base
+        (:meth:`highest_within`) and of the ground under each foot sphere of the spawned pose, whose base-frame
+        centres ``feet_b`` (n, 4, 3) differ from the home pose's under the initial joint noise (extended legs reach
+        10 cm lower; a foot that starts deep in the height field is thrown out by the contact solver, which tips
+        the robot over before its first step). At the home pose on flat ground: 0."""
+        xy = qpos[:, :2]
+        yaw = 2.0 * torch.atan2(qpos[:, 6], qpos[:, 3])  # spawns are turned about z only
+        c, s = torch.cos(yaw)[:, None], torch.sin(yaw)[:, None]
+        fx, fy = feet_b[..., 0], feet_b[..., 1]
+        feet_xy = xy[:, None, :] + torch.stack((c * fx - s * fy, s * fx + c * fy), dim=-1)
+        under = self(feet_xy) + foot_radius + margin - feet_b[..., 2] - home_z  # (n, 4)
+        return torch.maximum(self.highest_within(xy, reach), under.max(dim=1).values)
+
     def inside(self, xy: torch.Tensor, margin: float = 1.0) -> torch.Tensor:
         """Whether points lie inside the terrain (always true on flat ground)."""
         if self.flat:

@@ -224,7 +224,7 @@ def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
     home = float(env.default_qpos[2])
     lift = env.state.base_pos[:, 2] - home - ground  # the spawn clears the bumps around the base
     assert float(lift.min()) >= -1e-4 and float(lift.max()) > 0.005
-    assert torch.allclose(env.state.base_pos[:, 2] - home, env.terrain.highest_within(xy, env.feet_reach), atol=1e-5)
+    assert (env.state.base_pos[:, 2] - home >= env.terrain.highest_within(xy, env.feet_reach) - 1e-5).all()
     # no foot sphere starts inside a bump: on 15 cm bumps over 128 spawns, raising by the ground under the base
     # alone leaves a foot centre 4 mm above the ground (the sphere 18 mm deep); clearing the feet's reach, >= 20 mm
     cfg.terrain = dataclasses.replace(cfg.terrain, roughness=0.15, spawn_spread=3.0)
@@ -235,3 +235,28 @@ def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
     flat = make_env("jump", "go2", num_envs=4, seed=3, cfg=make_cfg("jump", "go2", play=True))
     flat.reset()
     assert float(flat.state.base_pos[:, :2].abs().max()) == 0.0
+    assert torch.allclose(flat.state.base_pos[:, 2], flat.default_qpos[2])  # the home pose starts where it did
+
+
+@pytest.mark.parametrize("terrain", ["flat", "rough"])
+def test_spawns_with_joint_noise_start_with_their_feet_clear_of_the_ground(terrain):
+    """The initial joint noise (``init_joint_scale`` 0.5-1.5) moves the feet up to 10 cm from the home pose; each
+    spawn is raised until every foot sphere of its drawn pose clears the ground under it. A foot that started
+    inside a 4 cm bump was thrown out by the contact solver: 64 of 400 robots holding the home pose tipped over
+    within 0.6 s, 3-9 of 400 on flat ground."""
+    cfg = make_cfg("jump", "go2")
+    cfg.terrain = dataclasses.replace(cfg.terrain, type=terrain, roughness=0.04)
+    env = make_env("jump", "go2", num_envs=128, seed=5, cfg=cfg)
+    env.reset()
+    s = env.state
+    clearance = s.foot_pos_w[:, :, 2] - env.terrain(s.foot_pos_w[:, :, :2]) - env.robot.foot_radius
+    assert float(clearance.min()) > -2e-3  # sphere bottoms on or above the ground (bilinear vs the triangulation)
+    raised = s.base_pos[:, 2] - float(env.default_qpos[2]) > env.terrain.highest_within(s.base_pos[:, :2],
+                                                                                      env.feet_reach) + 1e-4
+    assert int(raised.sum()) > 10  # extended legs: raised exactly as far as their lowest foot needs
+    assert float(clearance[raised].min(dim=1).values.max()) < 0.003
+    fell = torch.zeros(128, dtype=torch.bool)
+    for _ in range(30):
+        _, _, terminated, _, _ = env.step(torch.zeros(128, 12))
+        fell |= terminated.bool()
+    assert int(fell.sum()) == 0
