@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
-from omninet_robots import FOOT_NAMES, JOINT_NAMES, check_motor, get_robot
+from omninet_robots import JOINT_NAMES, check_motor, get_robot
 from tensordict import TensorDict
 
 from .commands import CommandManager
@@ -37,14 +36,6 @@ from .torch_utils import normalize_device, single_threaded
 
 OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_scan")
 """Observation group names, in the order they appear in the TensorDict."""
-
-
-def _feet_reach(model: mujoco.MjModel, foot_radius: float) -> float:
-    """Largest horizontal distance [m] of a foot sphere's edge from the base at the home keyframe."""
-    d = mujoco.MjData(model)
-    d.qpos[:] = model.key_qpos[0]
-    mujoco.mj_kinematics(model, d)
-    return max(math.hypot(*(d.site(f).xpos[:2] - d.qpos[:2])) for f in FOOT_NAMES) + foot_radius
 
 
 class OmniJumpEnv(gym.Env):
@@ -104,9 +95,7 @@ class OmniJumpEnv(gym.Env):
         self.last_action = torch.zeros(n, 12, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)
         self.leg_kinematics = LegKinematics.from_spec(self.robot)
-        self.feet_reach = _feet_reach(self.model, self.robot.foot_radius)
-        """Horizontal reach [m] of the feet from the base at the home pose: rough-ground spawns clear the ground
-        within it."""
+        """Closed-form leg FK/IK (``omninet_gym.kinematics``): spawns place their lowest foot on the ground."""
         self.xy_history = History(n, cfg.observations.history_length, 2, dev)
         """Base (x, y) of the frames in the history window, oldest first (``estimator_xy="window"``)."""
         self.common_step_counter = 0
@@ -334,8 +323,7 @@ class OmniJumpEnv(gym.Env):
 
     def _spawn_lift(self, qpos: torch.Tensor, home_z: float) -> torch.Tensor:
         """How far to raise spawns ``qpos`` so their feet clear the ground (``TerrainHeights.spawn_lift``)."""
-        return self.terrain.spawn_lift(qpos, self.leg_kinematics.fk(qpos[:, 7:]), home_z, self.robot.foot_radius,
-                                       self.feet_reach)
+        return self.terrain.spawn_lift(qpos, self.leg_kinematics.fk(qpos[:, 7:]), home_z, self.robot.foot_radius)
 
     def _refresh_state(self, env_ids: torch.Tensor) -> None:
         """Re-read the simulator state after a reset or a state write of ``env_ids``. One full read: a reset

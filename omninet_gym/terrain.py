@@ -68,32 +68,21 @@ class TerrainHeights:
         h11 = g[r0 + 1, c0 + 1]
         return (h00 * (1 - fu) + h01 * fu) * (1 - fv) + (h10 * (1 - fu) + h11 * fu) * fv
 
-    def highest_within(self, xy: torch.Tensor, radius: float, points: int = 8) -> torch.Tensor:
-        """Highest ground (n,) at the points ``xy`` (n, 2) and on a ring of ``points`` around each at ``radius``:
-        placed this high, a robot whose feet lie within ``radius`` of its base starts with its feet clear of the
-        bumps up to what the ring samples miss (bumps are 0.4 m wide, the ring's gaps about 0.25 m)."""
-        if self.flat or radius <= 0:
-            return self(xy)
-        a = torch.arange(points, device=xy.device, dtype=xy.dtype) * (2 * torch.pi / points)
-        ring = torch.stack((torch.cos(a), torch.sin(a)), dim=1) * radius
-        pts = torch.cat((xy[:, None, :], xy[:, None, :] + ring[None]), dim=1)
-        return self(pts).max(dim=1).values
-
-    def spawn_lift(self, qpos: torch.Tensor, feet_b: torch.Tensor, home_z: float, foot_radius: float, reach: float,
+    def spawn_lift(self, qpos: torch.Tensor, feet_b: torch.Tensor, home_z: float, foot_radius: float,
                    margin: float = 0.002) -> torch.Tensor:
-        """How far (n,) to raise spawns ``qpos`` (n, 7 + 12) above the home height so that no foot starts inside
-        a bump: clear of the highest ground within the home pose's ``reach`` of the base
-        (:meth:`highest_within`) and of the ground under each foot sphere of the spawned pose, whose base-frame
-        centres ``feet_b`` (n, 4, 3) differ from the home pose's under the initial joint noise (extended legs reach
-        10 cm lower; a foot that starts deep in the height field is thrown out by the contact solver, which tips
-        the robot over before its first step). At the home pose on flat ground: 0."""
+        """How far (n,) to move spawns ``qpos`` (n, 7 + 12) from the home height so that the lowest foot sphere of
+        each starts ``margin`` above the ground under it and no other foot is inside the ground. ``feet_b``
+        (n, 4, 3): the base-frame foot centres of the spawned pose, which the initial joint noise moves up to 10 cm
+        from the home pose's. At the home height, extended legs started deep in the ground (the contact solver
+        threw them out and tipped the robot over before its first step: 64 of 400 robots on 4 cm bumps) and
+        tucked ones dropped from up to 15 cm (a bounce the policy had to catch)."""
         xy = qpos[:, :2]
         yaw = 2.0 * torch.atan2(qpos[:, 6], qpos[:, 3])  # spawns are turned about z only
         c, s = torch.cos(yaw)[:, None], torch.sin(yaw)[:, None]
         fx, fy = feet_b[..., 0], feet_b[..., 1]
         feet_xy = xy[:, None, :] + torch.stack((c * fx - s * fy, s * fx + c * fy), dim=-1)
-        under = self(feet_xy) + foot_radius + margin - feet_b[..., 2] - home_z  # (n, 4)
-        return torch.maximum(self.highest_within(xy, reach), under.max(dim=1).values)
+        need = self(feet_xy) + foot_radius + margin - feet_b[..., 2] - home_z  # (n, 4): each foot on the ground
+        return need.max(dim=1).values
 
     def inside(self, xy: torch.Tensor, margin: float = 1.0) -> torch.Tensor:
         """Whether points lie inside the terrain (always true on flat ground)."""

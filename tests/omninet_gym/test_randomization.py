@@ -210,53 +210,45 @@ def test_landing_starts_fall_from_above_and_only_in_their_share():
 
 
 def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
-    """On rough ground episodes start at x, y drawn over ``TerrainCfg.spawn_spread`` (different bumps per env) and
-    at the home height above the highest ground within the feet's reach, so no foot starts inside a bump; on flat
-    ground every env starts at the origin."""
+    """On rough ground episodes start at x, y drawn over ``TerrainCfg.spawn_spread`` (different bumps per env),
+    each with its lowest foot on the ground under it and no foot inside a bump; on flat ground every env starts
+    at the origin, the home pose at its keyframe height less the keyframe's gap under the feet."""
     cfg = make_cfg("jump", "go2", play=True)
-    cfg.terrain = dataclasses.replace(cfg.terrain, type="rough", roughness=0.08, spawn_spread=2.0)
-    env = make_env("jump", "go2", num_envs=16, seed=3, cfg=cfg)
-    env.reset()
-    xy = env.state.base_pos[:, :2]
-    assert float(xy.abs().max()) <= 2.0 and float(xy.std(dim=0).min()) > 0.5
-    ground = env.terrain(xy)
-    assert float(ground.max() - ground.min()) > 0.02  # the envs stand on different heights of the bumps
-    home = float(env.default_qpos[2])
-    lift = env.state.base_pos[:, 2] - home - ground  # the spawn clears the bumps around the base
-    assert float(lift.min()) >= -1e-4 and float(lift.max()) > 0.005
-    assert (env.state.base_pos[:, 2] - home >= env.terrain.highest_within(xy, env.feet_reach) - 1e-5).all()
-    # no foot sphere starts inside a bump: on 15 cm bumps over 128 spawns, raising by the ground under the base
-    # alone leaves a foot centre 4 mm above the ground (the sphere 18 mm deep); clearing the feet's reach, >= 20 mm
-    cfg.terrain = dataclasses.replace(cfg.terrain, roughness=0.15, spawn_spread=3.0)
+    cfg.terrain = dataclasses.replace(cfg.terrain, type="rough", roughness=0.15, spawn_spread=3.0)
     env = make_env("jump", "go2", num_envs=128, seed=3, cfg=cfg)
     env.reset()
-    clearance = env.state.foot_pos_w[:, :, 2] - env.terrain(env.state.foot_pos_w[:, :, :2])  # foot centres
-    assert float(clearance.min()) > env.robot.foot_radius - 0.002
+    xy = env.state.base_pos[:, :2]
+    assert float(xy.abs().max()) <= 3.0 and float(xy.std(dim=0).min()) > 1.0
+    ground = env.terrain(xy)
+    assert float(ground.max() - ground.min()) > 0.05  # the envs stand on different heights of the bumps
+    feet = env.state.foot_pos_w
+    clearance = feet[:, :, 2] - env.terrain(feet[:, :, :2]) - env.robot.foot_radius  # sphere bottoms
+    assert float(clearance.min()) > -2e-3  # none inside a bump (bilinear lookup against the triangulation)
+    assert float(clearance.min(dim=1).values.abs().max()) < 3e-3  # the lowest foot touches: no drop
     flat = make_env("jump", "go2", num_envs=4, seed=3, cfg=make_cfg("jump", "go2", play=True))
     flat.reset()
     assert float(flat.state.base_pos[:, :2].abs().max()) == 0.0
-    assert torch.allclose(flat.state.base_pos[:, 2], flat.default_qpos[2])  # the home pose starts where it did
+    gap = float(flat.state.foot_pos_w[0, :, 2].min()) - flat.robot.foot_radius
+    assert abs(gap - 0.002) < 1e-4  # the spawn margin
 
 
 @pytest.mark.parametrize("terrain", ["flat", "rough"])
-def test_spawns_with_joint_noise_start_with_their_feet_clear_of_the_ground(terrain):
+def test_spawns_with_joint_noise_start_on_their_feet(terrain):
     """The initial joint noise (``init_joint_scale`` 0.5-1.5) moves the feet up to 10 cm from the home pose; each
-    spawn is raised until every foot sphere of its drawn pose clears the ground under it. A foot that started
-    inside a 4 cm bump was thrown out by the contact solver: 64 of 400 robots holding the home pose tipped over
-    within 0.6 s, 3-9 of 400 on flat ground."""
+    spawn is moved until the lowest foot sphere of its drawn pose sits on the ground under it. At the home height
+    a foot started inside a 4 cm bump and the contact solver threw it out: 64 of 400 robots holding the home pose
+    tipped over within 0.6 s, half of them within 0.3 s (3-9 of 400 on flat ground); tucked legs dropped from up to
+    15 cm."""
     cfg = make_cfg("jump", "go2")
     cfg.terrain = dataclasses.replace(cfg.terrain, type=terrain, roughness=0.04)
     env = make_env("jump", "go2", num_envs=128, seed=5, cfg=cfg)
     env.reset()
     s = env.state
     clearance = s.foot_pos_w[:, :, 2] - env.terrain(s.foot_pos_w[:, :, :2]) - env.robot.foot_radius
-    assert float(clearance.min()) > -2e-3  # sphere bottoms on or above the ground (bilinear vs the triangulation)
-    raised = s.base_pos[:, 2] - float(env.default_qpos[2]) > env.terrain.highest_within(s.base_pos[:, :2],
-                                                                                      env.feet_reach) + 1e-4
-    assert int(raised.sum()) > 10  # extended legs: raised exactly as far as their lowest foot needs
-    assert float(clearance[raised].min(dim=1).values.max()) < 0.003
+    assert float(clearance.min()) > -2e-3
+    assert float(clearance.min(dim=1).values.abs().max()) < 3e-3
     fell = torch.zeros(128, dtype=torch.bool)
-    for _ in range(30):
+    for _ in range(15):  # 0.3 s
         _, _, terminated, _, _ = env.step(torch.zeros(128, 12))
         fell |= terminated.bool()
     assert int(fell.sum()) == 0
