@@ -164,7 +164,8 @@ TORQUE_METRICS: tuple[str, ...] = tuple(f"peak_torque_{j}" for j in JOINT_TYPES)
     f"peak_torque_ratio_{j}" for j in JOINT_TYPES)
 MOTOR_METRICS: tuple[str, ...] = tuple(f"peak_joint_speed_{j}" for j in JOINT_TYPES) + tuple(
     f"motor_limit_share_{j}" for j in JOINT_TYPES)
-RMSE_METRICS: tuple[str, ...] = ("estimator_rmse_height", "estimator_rmse_feet", "estimator_rmse_vel")
+RMSE_METRICS: tuple[str, ...] = ("estimator_rmse_height", "estimator_rmse_height_flight", "estimator_rmse_feet",
+                                  "estimator_rmse_vel")
 ALL_METRICS: tuple[str, ...] = ("success_rate", *JUMP_METRICS, *TORQUE_METRICS, *MOTOR_METRICS, *RMSE_METRICS)
 """Every per-trial metric of ``eval.json`` (summarised as mean/std over trials)."""
 
@@ -197,6 +198,7 @@ METRIC_LABELS: dict[str, str] = {
     "motor_limit_share_thigh": "Thigh on limit",
     "motor_limit_share_calf": "Calf on limit",
     "estimator_rmse_height": "Height RMSE [m]",
+    "estimator_rmse_height_flight": "Height RMSE in flight [m]",
     "estimator_rmse_feet": "Feet RMSE [m]",
     "estimator_rmse_vel": "Velocity RMSE [m/s]",
 }
@@ -231,6 +233,10 @@ def trial_metrics(tr: dict[str, np.ndarray], jumps: list[JumpRecord], torque_lim
                 m[k + name] = float("nan")
     est, tgt = tr["est"][start_step:], tr["target"][start_step:]
     m["estimator_rmse_height"] = _rmse(est[:, 0] - tgt[:, 0])
+    flight = np.zeros(len(tr["est"]), bool)  # the switch rule reads the estimate in flight (paper III-D)
+    for j in jumps:
+        flight[j.liftoff + 1 : j.touchdown] = True
+    m["estimator_rmse_height_flight"] = _rmse(tr["est"][flight, 0] - tr["target"][flight, 0])
     m["estimator_rmse_feet"] = _rmse(est[:, 3:7] - tgt[:, 3:7])
     m["estimator_rmse_vel"] = _rmse(est[:, 7:10] - tgt[:, 7:10])
     return m

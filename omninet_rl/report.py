@@ -63,7 +63,7 @@ def markdown_report(report: dict[str, Any]) -> str:
         "",
         _table(report, list(MOTOR_METRICS), 3),
         "",
-        "## Estimator RMSE (all steps after settling)",
+        "## Estimator RMSE (all steps after settling; height also over the flight steps of the jumps)",
         "",
         _table(report, list(RMSE_METRICS), 4),
         "",

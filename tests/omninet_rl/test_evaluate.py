@@ -102,6 +102,12 @@ def test_trial_metrics_and_summary():
     assert m["peak_joint_speed_calf"] == pytest.approx(14.0)
     assert m["motor_limit_share_calf"] == pytest.approx(3 / 34 / 4)  # one of four calves
     assert m["estimator_rmse_height"] == pytest.approx(0.01)
+    assert m["estimator_rmse_height_flight"] == pytest.approx(0.01)
+    j = jumps[0]
+    tr["est"][j.liftoff + 1 : j.touchdown, 0] += 0.02  # the estimate worse in flight only
+    m2 = ev.trial_metrics(tr, jumps, limits)
+    assert m2["estimator_rmse_height_flight"] == pytest.approx(0.03)
+    assert 0.01 < m2["estimator_rmse_height"] < 0.03
     none = ev.trial_metrics(tr, [], limits)
     assert none["success_rate"] == 0.0 and math.isnan(none["apex_height"])
     s = ev.summarize([m, {**m, "apex_height": m["apex_height"] + 0.02}, none])
