@@ -271,6 +271,8 @@ def omni_curriculum(robot: str = "go2") -> CurriculumCfg:
             (at.progress * it, {"lin_vel_progress": 1.5, "yaw_progress": 2.0, "stand_quiet": -1.0}),
             # stage 4: a quiet stand (at -1.0 the stand command still lifted the feet 28 % of the time)
             None if at.quiet_stand is None else (at.quiet_stand * it, {"stand_quiet": -4.0}),
+            # stage 5: a stand that may step (at -4.0 heavy robots on slippery ground slid and fell standing)
+            None if at.stepping_stand is None else (at.stepping_stand * it, {"stand_quiet": -2.0}),
         ) if stage is not None),
     )
 

@@ -71,11 +71,14 @@ class OmniSchedule:
     """The entropy bonus drops from 0.01 to 0.0025 (None: never, also on a fine-tune past the chain's end)."""
     quiet_stand: int | None = 2500
     """Stage 4: the quiet-stand weight x4 (``stand_quiet`` -4.0; None: never)."""
-    total: int = 2900
+    stepping_stand: int | None = 2900
+    """Stage 5: the quiet-stand weight back to -2.0 (at -4.0 heavy robots on slippery ground slid and fell
+    standing: with their feet held down they could not step to catch themselves; None: never)."""
+    total: int = 3150
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
 
     def __post_init__(self) -> None:
-        later = [v for v in (self.low_entropy, self.quiet_stand) if v is not None]
+        later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand) if v is not None]
         if not 0 <= self.tracking <= self.progress < self.total or any(v < 0 for v in later):
             raise ValueError("OmniSchedule: need 0 <= tracking <= progress < total and the later stages >= 0 or "
                              f"None, got {self}")

@@ -22,5 +22,6 @@ ALIENGO = RobotSpec(
     # the omni chain: stage 3 straight after iteration 449 (the Go2's stage 1 to iteration 1000 settled the Aliengo
     # on one 0.53 m hop once the take-off assist was gone), ending at 750 at the entropy bonus 0.01 (300 more
     # iterations at 0.0025 lost the low and the sideways jumps) and without the Go2's stage 4; docs/training.md
-    omni_schedule=OmniSchedule(tracking=450, progress=450, low_entropy=None, quiet_stand=None, total=750),
+    omni_schedule=OmniSchedule(tracking=450, progress=450, low_entropy=None, quiet_stand=None, stepping_stand=None,
+                               total=750),
 )

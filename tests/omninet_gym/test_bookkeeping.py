@@ -205,7 +205,7 @@ def test_training_schedules_follow_the_step_counter():
     env = make_env("jump", "go2", num_envs=2, commands="omni", rewards="flight_authors")
     lin = env.reward_manager.terms["lin_vel_tracking"]
     assert lin.weight == 1.0
-    (stage2, _), (stage3, _), (stage4, _) = c.reward_stages
+    (stage2, _), (stage3, _), (stage4, _), (stage5, _) = c.reward_stages
     yaw = env.reward_manager.terms["yaw_progress"]  # a later stage's term, kept at weight 0 until its stage
     assert yaw.weight == 0.0
     env.set_training_step(stage2 - 2)  # the next step counts as stage2 - 1
@@ -223,6 +223,9 @@ def test_training_schedules_follow_the_step_counter():
     env.set_training_step(stage4 - 1)
     env.step(torch.zeros(2, 12))
     assert env.reward_manager.terms["stand_quiet"].weight == -4.0 and yaw.weight == 2.0
+    env.set_training_step(stage5 - 1)
+    env.step(torch.zeros(2, 12))
+    assert env.reward_manager.terms["stand_quiet"].weight == -2.0 and yaw.weight == 2.0
 
 
 def test_progress_terms_pay_linearly_in_the_commanded_sense():

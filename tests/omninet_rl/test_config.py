@@ -15,7 +15,7 @@ def test_presets():
     assert paper.algorithm.estimator_beta == 0.5 and paper.num_steps_per_env == 24
     assert make_train_cfg("cpu", num_envs=64, seed=None).num_envs == 64  # None keeps the preset value
     omni, trot = make_train_cfg("omni"), make_train_cfg("trot")
-    assert omni.chain_total and omni.max_iterations == 2900 and omni.algorithm.entropy_coef_stages
+    assert omni.chain_total and omni.max_iterations == 3150 and omni.algorithm.entropy_coef_stages
     assert (trot.task, trot.num_envs, trot.critic_warmup_iterations) == ("trot", 512, 20)
     with pytest.raises(ValueError, match="use --task trot"):
         make_train_cfg("trot", task="jump")
@@ -38,11 +38,11 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         entropy = [] if at.low_entropy is None else [(at.low_entropy, 0.0025)]
         assert cfg.max_iterations == at.total and cfg.algorithm.entropy_coef_stages == entropy
         stages = make_cfg("jump", name, commands="omni").curriculum.reward_stages
-        starts = [i for i in (at.tracking, at.progress, at.quiet_stand) if i is not None]
+        starts = [i for i in (at.tracking, at.progress, at.quiet_stand, at.stepping_stand) if i is not None]
         assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in starts]
         assert cfg.num_steps_per_env == STEPS_PER_ITERATION
     # a stage the robot does not take stays off on a fine-tune past the chain's end too
-    assert ROBOTS["aliengo"].omni_schedule.quiet_stand is None
+    assert ROBOTS["aliengo"].omni_schedule.quiet_stand is None and ROBOTS["aliengo"].omni_schedule.stepping_stand is None
     assert make_train_cfg("omni", robot="aliengo").algorithm.entropy_coef_stages == []
     assert ROBOTS["go2"].omni_schedule == OmniSchedule()  # the Go2 chain as trained (docs/training.md)
     with pytest.raises(ValueError, match="OmniSchedule"):
