@@ -8,7 +8,6 @@ env is its first obs of the new episode). ``omninet_rl.adapter`` turns this into
 from __future__ import annotations
 
 import dataclasses
-import functools
 from typing import Any
 
 import gymnasium as gym
@@ -306,7 +305,7 @@ class OmniJumpEnv(gym.Env):
         """Start new episodes in ``env_ids``: state, commands, delays, buffers."""
         t = self.cfg.terrain
         spread = t.spawn_spread if t.type == "rough" else 0.0
-        ground = functools.partial(self._spawn_lift, home_z=float(self.default_qpos[2]))  # no foot inside a bump
+        ground = self._spawn_lift  # the lowest foot on the ground, none inside a bump
         qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, ground, spread)
         self.backend.reset(env_ids, qpos, qvel)
         self.randomizer.resample_episode(env_ids)
@@ -321,9 +320,9 @@ class OmniJumpEnv(gym.Env):
         frame = self._policy_frame()
         self.history.fill(env_ids, frame[env_ids])
 
-    def _spawn_lift(self, qpos: torch.Tensor, home_z: float) -> torch.Tensor:
-        """How far to raise spawns ``qpos`` so their feet clear the ground (``TerrainHeights.spawn_lift``)."""
-        return self.terrain.spawn_lift(qpos, self.leg_kinematics.fk(qpos[:, 7:]), home_z, self.robot.foot_radius)
+    def _spawn_lift(self, qpos: torch.Tensor) -> torch.Tensor:
+        """How far to move spawns ``qpos`` so their lowest foot is on the ground (``TerrainHeights.spawn_lift``)."""
+        return self.terrain.spawn_lift(qpos, self.leg_kinematics.fk(qpos[:, 7:]), self.robot.foot_radius)
 
     def _refresh_state(self, env_ids: torch.Tensor) -> None:
         """Re-read the simulator state after a reset or a state write of ``env_ids``. One full read: a reset

@@ -68,9 +68,9 @@ class TerrainHeights:
         h11 = g[r0 + 1, c0 + 1]
         return (h00 * (1 - fu) + h01 * fu) * (1 - fv) + (h10 * (1 - fu) + h11 * fu) * fv
 
-    def spawn_lift(self, qpos: torch.Tensor, feet_b: torch.Tensor, home_z: float, foot_radius: float,
+    def spawn_lift(self, qpos: torch.Tensor, feet_b: torch.Tensor, foot_radius: float,
                    margin: float = 0.002) -> torch.Tensor:
-        """How far (n,) to move spawns ``qpos`` (n, 7 + 12) from the home height so that the lowest foot sphere of
+        """How far (n,) to move spawns ``qpos`` (n, 7 + 12) up or down from their base height so that the lowest foot sphere of
         each starts ``margin`` above the ground under it and no other foot is inside the ground. ``feet_b``
         (n, 4, 3): the base-frame foot centres of the spawned pose, which the initial joint noise moves up to 10 cm
         from the home pose's. At the home height, extended legs started deep in the ground (the contact solver
@@ -81,7 +81,7 @@ class TerrainHeights:
         c, s = torch.cos(yaw)[:, None], torch.sin(yaw)[:, None]
         fx, fy = feet_b[..., 0], feet_b[..., 1]
         feet_xy = xy[:, None, :] + torch.stack((c * fx - s * fy, s * fx + c * fy), dim=-1)
-        need = self(feet_xy) + foot_radius + margin - feet_b[..., 2] - home_z  # (n, 4): each foot on the ground
+        need = self(feet_xy) + foot_radius + margin - feet_b[..., 2] - qpos[:, 2:3]  # (n, 4): each foot down
         return need.max(dim=1).values
 
     def inside(self, xy: torch.Tensor, margin: float = 1.0) -> torch.Tensor:

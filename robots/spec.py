@@ -72,16 +72,18 @@ class OmniSchedule:
     quiet_stand: int | None = 2500
     """Stage 4: the quiet-stand weight x4 (``stand_quiet`` -4.0; None: never)."""
     stepping_stand: int | None = 2900
-    """Stage 5: the quiet-stand weight back to -2.0 (at -4.0 heavy robots on slippery ground slid and fell
+    """Stage 5: the quiet-stand weight lowered to -2.0 (at -4.0 heavy robots on slippery ground slid and fell
     standing: with their feet held down they could not step to catch themselves; None: never)."""
     total: int = 3150
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
 
     def __post_init__(self) -> None:
         later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand) if v is not None]
-        if not 0 <= self.tracking <= self.progress < self.total or any(v < 0 for v in later):
-            raise ValueError("OmniSchedule: need 0 <= tracking <= progress < total and the later stages >= 0 or "
-                             f"None, got {self}")
+        stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]
+        if not 0 <= self.tracking <= self.progress < self.total or any(v < 0 for v in later) \
+                or stands != sorted(stands):
+            raise ValueError("OmniSchedule: need 0 <= tracking <= progress <= quiet_stand <= stepping_stand (where "
+                             f"set), progress < total and the later stages >= 0 or None, got {self}")
 
 
 @dataclasses.dataclass(frozen=True)

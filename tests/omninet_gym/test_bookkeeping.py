@@ -223,7 +223,9 @@ def test_training_schedules_follow_the_step_counter():
     env.set_training_step(stage4 - 1)
     env.step(torch.zeros(2, 12))
     assert env.reward_manager.terms["stand_quiet"].weight == -4.0 and yaw.weight == 2.0
-    env.set_training_step(stage5 - 1)
+    env.set_training_step(stage5 - 2)
+    env.step(torch.zeros(2, 12))
+    assert env.reward_manager.terms["stand_quiet"].weight == -4.0
     env.step(torch.zeros(2, 12))
     assert env.reward_manager.terms["stand_quiet"].weight == -2.0 and yaw.weight == 2.0
 

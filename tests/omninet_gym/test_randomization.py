@@ -7,6 +7,7 @@ computed by hand from the drawn parameters; each switch off must leave every env
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import pytest
 import torch
@@ -209,12 +210,14 @@ def test_landing_starts_fall_from_above_and_only_in_their_share():
     assert h[falling].mean() > h[~falling].mean() + 0.03
 
 
-def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
+@pytest.mark.parametrize("yaw_range", [0.0, math.pi])
+def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps(yaw_range):
     """On rough ground episodes start at x, y drawn over ``TerrainCfg.spawn_spread`` (different bumps per env),
     each with its lowest foot on the ground under it and no foot inside a bump; on flat ground every env starts
     at the origin, the home pose at its keyframe height less the keyframe's gap under the feet."""
     cfg = make_cfg("jump", "go2", play=True)
     cfg.terrain = dataclasses.replace(cfg.terrain, type="rough", roughness=0.15, spawn_spread=3.0)
+    cfg.randomization = dataclasses.replace(cfg.randomization, init_yaw_range=yaw_range)  # the feet turn with it
     env = make_env("jump", "go2", num_envs=128, seed=3, cfg=cfg)
     env.reset()
     xy = env.state.base_pos[:, :2]
@@ -223,8 +226,8 @@ def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps():
     assert float(ground.max() - ground.min()) > 0.05  # the envs stand on different heights of the bumps
     feet = env.state.foot_pos_w
     clearance = feet[:, :, 2] - env.terrain(feet[:, :, :2]) - env.robot.foot_radius  # sphere bottoms
-    assert float(clearance.min()) > -2e-3  # none inside a bump (bilinear lookup against the triangulation)
-    assert float(clearance.min(dim=1).values.abs().max()) < 3e-3  # the lowest foot touches: no drop
+    assert float(clearance.min()) > 2e-3 - 1e-4  # none inside a bump: the lowest 2 mm above the ground under it
+    assert float(clearance.min(dim=1).values.max()) < 2e-3 + 1e-4  # and no drop
     flat = make_env("jump", "go2", num_envs=4, seed=3, cfg=make_cfg("jump", "go2", play=True))
     flat.reset()
     assert float(flat.state.base_pos[:, :2].abs().max()) == 0.0

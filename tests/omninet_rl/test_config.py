@@ -42,11 +42,14 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in starts]
         assert cfg.num_steps_per_env == STEPS_PER_ITERATION
     # a stage the robot does not take stays off on a fine-tune past the chain's end too
-    assert ROBOTS["aliengo"].omni_schedule.quiet_stand is None and ROBOTS["aliengo"].omni_schedule.stepping_stand is None
+    assert ROBOTS["aliengo"].omni_schedule.quiet_stand is None
+    assert ROBOTS["aliengo"].omni_schedule.stepping_stand is None
     assert make_train_cfg("omni", robot="aliengo").algorithm.entropy_coef_stages == []
     assert ROBOTS["go2"].omni_schedule == OmniSchedule()  # the Go2 chain as trained (docs/training.md)
     with pytest.raises(ValueError, match="OmniSchedule"):
         OmniSchedule(tracking=1600, progress=1500)
+    with pytest.raises(ValueError, match="OmniSchedule"):  # stage 5 before stage 4 would end the chain at -4
+        OmniSchedule(quiet_stand=2900, stepping_stand=2500)
     with pytest.raises(ValueError, match="unknown robot"):
         make_train_cfg("omni", robot="spot")
 

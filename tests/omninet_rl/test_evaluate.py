@@ -104,10 +104,13 @@ def test_trial_metrics_and_summary():
     assert m["estimator_rmse_height"] == pytest.approx(0.01)
     assert m["estimator_rmse_height_flight"] == pytest.approx(0.01)
     j = jumps[0]
-    tr["est"][j.liftoff + 1 : j.touchdown, 0] += 0.02  # the estimate worse in flight only
+    assert (j.liftoff, j.touchdown) == (12, 33)  # synthetic_trace: feet off at steps 13-32
+    tr["est"][13:33, 0] += 0.02  # the estimate worse in flight only
     m2 = ev.trial_metrics(tr, jumps, limits)
     assert m2["estimator_rmse_height_flight"] == pytest.approx(0.03)
     assert 0.01 < m2["estimator_rmse_height"] < 0.03
+    tr["est"][[12, 33], 0] += 1.0  # lift-off and touch-down steps are stance: not in the flight RMSE
+    assert ev.trial_metrics(tr, jumps, limits)["estimator_rmse_height_flight"] == pytest.approx(0.03)
     none = ev.trial_metrics(tr, [], limits)
     assert none["success_rate"] == 0.0 and math.isnan(none["apex_height"])
     s = ev.summarize([m, {**m, "apex_height": m["apex_height"] + 0.02}, none])
