@@ -164,6 +164,16 @@ class FlightAuthorsProgressTuckJumpRewardsCfg(FlightAuthorsProgressJumpRewardsCf
 
 
 @dataclass
+class FlightAuthorsProgressSharpJumpRewardsCfg(FlightAuthorsProgressJumpRewardsCfg):
+    """``flight_authors_progress`` with a sharper height kernel (option for apex precision): at the authors'
+    coefficient 20 a jump 2 cm short of the command still earns 0.99 of the height term, so only the +-4 cm
+    success bonus tells a near miss from a hit; at 100 it earns 0.96 at 2 cm and 0.85 at 4 cm."""
+
+    height_tracking: RewardTerm = term(R.height_tracking, 2.0, coef=100.0, flight_only=True)
+    """Task: e^{-100(z*-z)^2}, on flight steps only."""
+
+
+@dataclass
 class ShapedJumpRewardsCfg(FlightLowPoseJumpRewardsCfg):
     """``flight_lowpose`` plus an upward-velocity bonus (shaping option against the standing collapse)."""
 
@@ -210,6 +220,7 @@ REWARD_PRESETS: dict[str, type] = {
     "flight_authors_progress": FlightAuthorsProgressJumpRewardsCfg,
     "flight_authors_progress_pose": FlightAuthorsProgressPoseJumpRewardsCfg,
     "flight_authors_progress_tuck": FlightAuthorsProgressTuckJumpRewardsCfg,
+    "flight_authors_progress_sharp": FlightAuthorsProgressSharpJumpRewardsCfg,
     "shaped": ShapedJumpRewardsCfg,
     "authors": AuthorsJumpRewardsCfg,
     "trot": TrotRewardsCfg,
