@@ -305,8 +305,8 @@ class OmniJumpEnv(gym.Env):
         """Start new episodes in ``env_ids``: state, commands, delays, buffers."""
         t = self.cfg.terrain
         spread = t.spawn_spread if t.type == "rough" else 0.0
-        ground = self._spawn_lift  # the lowest foot on the ground, none inside a bump
-        qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, ground, spread)
+        qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, self._spawn_lift,
+                                                   spread)
         self.backend.reset(env_ids, qpos, qvel)
         self.randomizer.resample_episode(env_ids)
         self.commands.resample(env_ids)

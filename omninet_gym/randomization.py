@@ -90,12 +90,12 @@ class DomainRandomizer:
 
     def initial_state(
         self, env_ids: torch.Tensor, default_qpos: torch.Tensor, joint_range: torch.Tensor,
-        ground: Callable[[torch.Tensor], torch.Tensor], xy_spread: float = 0.0,
+        lift: Callable[[torch.Tensor], torch.Tensor], xy_spread: float = 0.0,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Initial (qpos, qvel) of ``env_ids``: the home pose with the configured noise, x, y drawn U(+-r) with r
-        the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), raised by ``ground(qpos)`` (n,): how
-        far the spawned pose (n, 7 + 12; joints and heading drawn) must rise above the home height to clear the
-        ground."""
+        the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), moved up by ``lift(qpos)`` (n,): how
+        far the drawn pose (n, 7 + 12; joints and heading drawn) must move for its lowest foot to touch the ground
+        (``TerrainHeights.spawn_lift``)."""
         c, n = self.cfg, int(env_ids.numel())
         qpos = default_qpos.expand(n, -1).clone()
         spread = max(c.init_xy_range, xy_spread)
@@ -110,7 +110,7 @@ class DomainRandomizer:
             qpos[:, 3] = torch.cos(half)
             qpos[:, 4:6] = 0.0
             qpos[:, 6] = torch.sin(half)
-        qpos[:, 2] += ground(qpos)
+        qpos[:, 2] += lift(qpos)
         qvel = torch.zeros(n, 18, device=self.device)
         if c.init_base_velocity > 0:
             qvel[:, :6] = self._u((n, 6), -c.init_base_velocity, c.init_base_velocity)

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from .config import TerrainCfg
+from .math_utils import quat_rotate
 
 
 def generate_heights(cfg: TerrainCfg, nrow: int, ncol: int, size_x: float, size_y: float) -> np.ndarray:
@@ -70,18 +71,14 @@ class TerrainHeights:
 
     def spawn_lift(self, qpos: torch.Tensor, feet_b: torch.Tensor, foot_radius: float,
                    margin: float = 0.002) -> torch.Tensor:
-        """How far (n,) to move spawns ``qpos`` (n, 7 + 12) up or down from their base height so that the lowest foot sphere of
-        each starts ``margin`` above the ground under it and no other foot is inside the ground. ``feet_b``
-        (n, 4, 3): the base-frame foot centres of the spawned pose, which the initial joint noise moves up to 10 cm
-        from the home pose's. At the home height, extended legs started deep in the ground (the contact solver
+        """How far (n,) to move spawns ``qpos`` (n, 7 + 12) up or down from their base height so that the lowest
+        foot sphere of each starts ``margin`` above the ground under it and no other foot is inside the ground.
+        ``feet_b`` (n, 4, 3): the base-frame foot centres of the spawned pose, which the initial joint noise moves
+        up to 10 cm from the home pose's. At the home height, extended legs started deep in the ground (the contact solver
         threw them out and tipped the robot over before its first step: 64 of 400 robots on 4 cm bumps) and
         tucked ones dropped from up to 15 cm (a bounce the policy had to catch)."""
-        xy = qpos[:, :2]
-        yaw = 2.0 * torch.atan2(qpos[:, 6], qpos[:, 3])  # spawns are turned about z only
-        c, s = torch.cos(yaw)[:, None], torch.sin(yaw)[:, None]
-        fx, fy = feet_b[..., 0], feet_b[..., 1]
-        feet_xy = xy[:, None, :] + torch.stack((c * fx - s * fy, s * fx + c * fy), dim=-1)
-        need = self(feet_xy) + foot_radius + margin - feet_b[..., 2] - qpos[:, 2:3]  # (n, 4): each foot down
+        feet = qpos[:, None, :3] + quat_rotate(qpos[:, None, 3:7].expand(-1, 4, -1), feet_b)  # world (n, 4, 3)
+        need = self(feet[..., :2]) + foot_radius + margin - feet[..., 2]  # (n, 4): each foot down
         return need.max(dim=1).values
 
     def inside(self, xy: torch.Tensor, margin: float = 1.0) -> torch.Tensor:

@@ -248,8 +248,9 @@ def test_spawns_with_joint_noise_start_on_their_feet(terrain):
     env.reset()
     s = env.state
     clearance = s.foot_pos_w[:, :, 2] - env.terrain(s.foot_pos_w[:, :, :2]) - env.robot.foot_radius
-    assert float(clearance.min()) > -2e-3
-    assert float(clearance.min(dim=1).values.abs().max()) < 3e-3
+    assert abs(float(clearance.min(dim=1).values.min()) - 2e-3) < 1e-4  # every lowest foot 2 mm above the ground
+    assert abs(float(clearance.min(dim=1).values.max()) - 2e-3) < 1e-4
+    assert float(clearance.max()) > 0.02  # the drawn poses differ: other feet higher
     fell = torch.zeros(128, dtype=torch.bool)
     for _ in range(15):  # 0.3 s
         _, _, terminated, _, _ = env.step(torch.zeros(128, 12))
