@@ -166,11 +166,16 @@ MOTOR_METRICS: tuple[str, ...] = tuple(f"peak_joint_speed_{j}" for j in JOINT_TY
     f"motor_limit_share_{j}" for j in JOINT_TYPES)
 RMSE_METRICS: tuple[str, ...] = ("estimator_rmse_height", "estimator_rmse_height_flight", "estimator_rmse_feet",
                                   "estimator_rmse_vel")
-ALL_METRICS: tuple[str, ...] = ("success_rate", *JUMP_METRICS, *TORQUE_METRICS, *MOTOR_METRICS, *RMSE_METRICS)
+FIRST_JUMP_METRICS: tuple[str, ...] = ("first_jump_success", "first_jump_apex")
+"""The trial's first jump alone: the one taken from the stand of the settling time, not from a landing."""
+ALL_METRICS: tuple[str, ...] = ("success_rate", *FIRST_JUMP_METRICS, *JUMP_METRICS, *TORQUE_METRICS, *MOTOR_METRICS,
+                                *RMSE_METRICS)
 """Every per-trial metric of ``eval.json`` (summarised as mean/std over trials)."""
 
 METRIC_LABELS: dict[str, str] = {
     "success_rate": "Success",
+    "first_jump_success": "First jump success",
+    "first_jump_apex": "First jump apex [m]",
     "apex_height": "Max Height [m]",
     "max_base_speed": "Max Velocity [m/s]",
     "min_feet_height_body": "Min Feet Height [m]",
@@ -215,6 +220,8 @@ def trial_metrics(tr: dict[str, np.ndarray], jumps: list[JumpRecord], torque_lim
     """One trial's metrics: means over its jumps, its success rate, its estimator RMSE."""
     m: dict[str, float] = {}
     m["success_rate"] = sum(j.success for j in jumps) / len(jumps) if jumps else 0.0
+    m["first_jump_success"] = float(jumps[0].success) if jumps else float("nan")
+    m["first_jump_apex"] = float(jumps[0].apex_height) if jumps else float("nan")
     for k in JUMP_METRICS:
         vals = [getattr(j, k) for j in jumps if math.isfinite(getattr(j, k))]
         m[k] = float(np.mean(vals)) if vals else float("nan")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from .metrics import JOINT_TYPES, METRIC_LABELS, MOTOR_METRICS, RMSE_METRICS, TORQUE_METRICS
+from .metrics import FIRST_JUMP_METRICS, JOINT_TYPES, METRIC_LABELS, MOTOR_METRICS, RMSE_METRICS, TORQUE_METRICS
 
 
 def fmt_summary(s: dict[str, Any] | None, digits: int = 3) -> str:
@@ -39,6 +39,10 @@ def markdown_report(report: dict[str, Any]) -> str:
         "## Jumping performance (paper Table IV layout)",
         "",
         _table(report, ["success_rate", "apex_height", "max_base_speed", "min_feet_height_body", "aerial_time"], 4),
+        "",
+        "The first jump of each trial alone (taken from the stand of the settling time, the others from a landing):",
+        "",
+        _table(report, list(FIRST_JUMP_METRICS), 3),
         "",
         "## Jump distance and length (paper Table III: length / body length)",
         "",

@@ -96,7 +96,8 @@ def test_trial_metrics_and_summary():
     limits = np.array([23.7, 23.7, 45.43] * 4)
     m = ev.trial_metrics(tr, jumps, limits)
     assert set(m) == set(ev.ALL_METRICS)
-    assert m["success_rate"] == 1.0
+    assert m["success_rate"] == 1.0 and m["first_jump_success"] == 1.0
+    assert m["first_jump_apex"] == pytest.approx(jumps[0].apex_height)
     assert m["peak_torque_calf"] == pytest.approx(40.0)
     assert m["peak_torque_ratio_calf"] == pytest.approx(40.0 / 45.43)
     assert m["peak_joint_speed_calf"] == pytest.approx(14.0)
