@@ -23,9 +23,15 @@ class CommandManager:
         self.device = device
         self.gen = generator
         self.command = torch.zeros(num_envs, 4, device=device)
+        self.step_dt = step_dt
         self.resample_steps = max(1, round(cfg.resampling_time_s / step_dt))
         self._warned = False
         self.command[:, 3] = cfg.stand_height
+        self.stand_start_probability = cfg.stand_start_probability
+        """Share of episode starts that are stand starts (``CommandsCfg.stand_start_probability``; a schedule may
+        change it)."""
+        self.stand_until = torch.zeros(num_envs, dtype=torch.long, device=device)
+        """Episode step at which a stand start's jump command is drawn (0: no stand start pending)."""
         self.scale = 1.0
         """Factor on drawn v_x, v_y and yaw-rate commands (the command curriculum, ``omninet_gym.curriculum``)."""
 
@@ -37,8 +43,24 @@ class CommandManager:
     def _uniform(self, n: int, lo: float, hi: float) -> torch.Tensor:
         return lo + (hi - lo) * torch.rand(n, device=self.device, generator=self.gen)
 
-    def resample(self, env_ids: torch.Tensor) -> None:
-        """Draw new commands for ``env_ids``."""
+    def start_episodes(self, env_ids: torch.Tensor) -> None:
+        """Commands of episodes that begin: drawn, or with ``stand_start_probability`` a stand start (a stand
+        command for a ``stand_start_s`` draw, then a jump command)."""
+        self.resample(env_ids)
+        self.stand_until[env_ids] = 0
+        p = self.stand_start_probability
+        if p <= 0 or env_ids.numel() == 0:
+            return
+        ids = env_ids[self._uniform(int(env_ids.numel()), 0, 1) < p]
+        if ids.numel() == 0:
+            return
+        lo, hi = self.cfg.stand_start_s
+        steps = (self._uniform(int(ids.numel()), lo, hi) / self.step_dt).round().long().clamp_min(1)
+        self.command[ids] = torch.tensor([0.0, 0.0, 0.0, self.cfg.stand_height], device=self.device)
+        self.stand_until[ids] = steps
+
+    def resample(self, env_ids: torch.Tensor, allow_stand: bool = True) -> None:
+        """Draw new commands for ``env_ids`` (``allow_stand=False``: jump commands only)."""
         n = int(env_ids.numel())
         if n == 0:
             return
@@ -59,7 +81,7 @@ class CommandManager:
         else:
             h = self._uniform(n, *c.height)
         stand = self._uniform(n, 0, 1) < c.stand_probability
-        h = torch.where(stand, c.stand_height, h)
+        h = torch.where(stand & allow_stand, c.stand_height, h)
         self.command[env_ids] = torch.stack([vx, vy, yaw, h], dim=-1)
 
     def resample_due(self, episode_length: torch.Tensor) -> None:
@@ -68,6 +90,11 @@ class CommandManager:
         ids = due.nonzero().squeeze(-1)
         if ids.numel():
             self.resample(ids)
+        ends = (self.stand_until > 0) & (episode_length >= self.stand_until)  # a stand start's jump begins
+        ids = ends.nonzero().squeeze(-1)
+        if ids.numel():
+            self.resample(ids, allow_stand=False)
+            self.stand_until[ids] = 0
 
     def ranges(self) -> torch.Tensor:
         """(4, 2) min/max of each command column over everything ``resample`` can draw."""
@@ -102,3 +129,4 @@ class CommandManager:
                 warnings.warn(msg + "; clipped to the ranges", stacklevel=3)
                 self._warned = True
         self.command[ids] = clipped
+        self.stand_until[ids] = 0  # a set command replaces a pending stand start's jump

@@ -85,6 +85,11 @@ class CommandsCfg:
     """Height command [m] meaning "do not jump" (authors' class 0.32)."""
     jump_min_height: float = 0.38
     """Height commands below this are stand/trot commands (authors' mask)."""
+    stand_start_probability: float = 0.0
+    """Share of episodes that begin with a stand command held for a ``stand_start_s`` draw and then switch to a
+    jump command: jumps from a standing start, as a user's robot begins (the ``omni`` chain's stage 6)."""
+    stand_start_s: tuple[float, float] = (0.4, 2.0)
+    """Range [s] of the stand before the first jump command of a stand start."""
     clip_out_of_range: bool = True
     """``set_commands`` clips values outside the ranges (one warning) instead of raising."""
 
@@ -106,6 +111,12 @@ class CurriculumCfg:
     reward_stages: tuple[tuple[int, dict[str, float]], ...] = ()
     """Later training stages: (policy steps per env, {reward term: weight}); from its step on a stage's weights
     apply on top of the earlier stages' (by step). A term a stage names may be off (weight 0) before it."""
+    stand_start_stages: tuple[tuple[int, float], ...] = ()
+    """Later stand starts: (policy steps per env, ``stand_start_probability``); from its step on, episodes that
+    begin draw a stand start with that probability instead of the commands config's (the latest stage applies)."""
+    resampling_stages: tuple[tuple[int, float], ...] = ()
+    """Later command periods: (policy steps per env, ``resampling_time_s``); from its step on the commands are
+    redrawn at that period instead of the commands config's (the latest stage by step applies)."""
 
 
 @dataclass

@@ -1,7 +1,8 @@
 """Training-time schedules that make omnidirectional jumps emerge (``CurriculumCfg``): a command curriculum that
-widens the planar and yaw-rate commands, a take-off assist annealed to zero, and a later stage's reward weights.
+widens the planar and yaw-rate commands, a take-off assist annealed to zero, later stages' reward weights, a
+later command resampling period and later stand starts.
 
-Both are functions of the policy steps per env since training began (``env.common_step_counter``, which a
+All are functions of the policy steps per env since training began (``env.common_step_counter``, which a
 resumed run restores from its checkpoint's iteration), so a run can stop and resume anywhere in the schedule.
 """
 
@@ -38,6 +39,29 @@ def reward_weights(cfg: CurriculumCfg, step: int) -> dict[str, float]:
     return out
 
 
+def resampling_time(cfg: CurriculumCfg, step: int, default: float) -> float:
+    """Command resampling period [s] at ``step``: the latest ``resampling_stages`` entry begun, else ``default``."""
+    out = default
+    for at, seconds in sorted(cfg.resampling_stages, key=lambda stage: stage[0]):
+        if not seconds > 0:
+            raise ValueError(f"resampling_stages: a command period must be > 0 s, got {seconds} at step {at}")
+        if step >= at:
+            out = seconds
+    return out
+
+
+def stand_start_probability(cfg: CurriculumCfg, step: int, default: float) -> float:
+    """Share of episode starts that are stand starts at ``step``: the latest ``stand_start_stages`` entry begun,
+    else ``default``."""
+    out = default
+    for at, p in sorted(cfg.stand_start_stages, key=lambda stage: stage[0]):
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"stand_start_stages: a probability must be in [0, 1], got {p} at step {at}")
+        if step >= at:
+            out = p
+    return out
+
+
 def scheduled_terms(cfg: CurriculumCfg) -> set[str]:
     """Reward terms some stage sets (kept by the reward manager even while their weight is 0)."""
     return {name for _, weights in cfg.reward_stages for name in weights}
@@ -53,4 +77,5 @@ def assist_velocity(command: torch.Tensor, base_quat: torch.Tensor) -> tuple[tor
     return torch.stack([c * vx - s * vy, s * vx + c * vy], dim=-1), command[:, 2]
 
 
-__all__ = ["assist_fraction", "assist_velocity", "command_scale", "reward_weights", "scheduled_terms"]
+__all__ = ["assist_fraction", "assist_velocity", "command_scale", "resampling_time", "reward_weights",
+           "scheduled_terms", "stand_start_probability"]

@@ -19,7 +19,15 @@ from tensordict import TensorDict
 
 from .commands import CommandManager
 from .config import CurriculumCfg, EnvCfg
-from .curriculum import assist_fraction, assist_velocity, command_scale, reward_weights, scheduled_terms
+from .curriculum import (
+    assist_fraction,
+    assist_velocity,
+    command_scale,
+    resampling_time,
+    reward_weights,
+    scheduled_terms,
+    stand_start_probability,
+)
 from .deployment import deployment_info
 from .jump import JumpTracker
 from .kinematics import IKTargetsCfg, LegKinematics, phase_pose_targets
@@ -273,9 +281,14 @@ class OmniJumpEnv(gym.Env):
             log["Jump/aerial_time"] = float(self.jump.air_time[td].mean())
 
     def _curriculum(self) -> None:
-        """Advance the training schedules (``omninet_gym.curriculum``): command scale and take-off assist."""
+        """Advance the training schedules (``omninet_gym.curriculum``): command scale, reward stages, command period,
+        stand starts and take-off assist."""
         c = self.cfg.curriculum
         self.commands.scale = command_scale(c, self.common_step_counter)
+        period = resampling_time(c, self.common_step_counter, self.cfg.commands.resampling_time_s)
+        self.commands.resample_steps = max(1, round(period / self.step_dt))
+        self.commands.stand_start_probability = stand_start_probability(
+            c, self.common_step_counter, self.cfg.commands.stand_start_probability)
         weights = reward_weights(c, self.common_step_counter)
         if weights and weights != self._stage_weights:
             self.reward_manager.set_weights(weights)
@@ -309,7 +322,7 @@ class OmniJumpEnv(gym.Env):
                                                    spread)
         self.backend.reset(env_ids, qpos, qvel)
         self.randomizer.resample_episode(env_ids)
-        self.commands.resample(env_ids)
+        self.commands.start_episodes(env_ids)
         self.jump.reset(env_ids)
         self.episode_length_buf[env_ids] = 0
         self.spawn_xy[env_ids] = qpos[:, :2]

@@ -259,6 +259,9 @@ OMNI_COMMANDS = CommandsCfg(
 )
 """Command ranges of the ``omni`` stage."""
 
+STAND_START_PROBABILITY = 0.75
+"""Share of episodes that begin with a stand start in the ``omni`` chain's optional stage 6 (``CommandsCfg``)."""
+
 STEPS_PER_ITERATION = 24
 """Env steps per learning iteration of the training presets (``cpu``, ``omni``): the unit of the schedules."""
 
@@ -284,6 +287,12 @@ def omni_curriculum(robot: str = "go2") -> CurriculumCfg:
             None if at.quiet_stand is None else (at.quiet_stand * it, {"stand_quiet": -4.0}),
             # stage 5: a stand that may step (at -4.0 heavy robots on slippery ground slid and fell standing)
             None if at.stepping_stand is None else (at.stepping_stand * it, {"stand_quiet": -2.0}),
+        ) if stage is not None),
+        # stage 6 (option): stand starts (first jumps from a stand were 4-7 cm low; docs/training.md)
+        stand_start_stages=tuple(stage for stage in (
+            None if at.stand_starts is None else (at.stand_starts * it, STAND_START_PROBABILITY),
+            # stage 7: stand starts off again
+            None if at.stand_starts_end is None else (at.stand_starts_end * it, 0.0),
         ) if stage is not None),
     )
 

@@ -74,11 +74,20 @@ class OmniSchedule:
     stepping_stand: int | None = 2900
     """Stage 5: the quiet-stand weight lowered to -2.0 (at -4.0 heavy robots on slippery ground slid and fell
     standing: with their feet held down they could not step to catch themselves; None: never)."""
+    stand_starts: int | None = None
+    """Stage 6 (option, off on every robot): 75 % of the episodes begin with a stand of 0.4-2 s and then a jump
+    command (``omninet_gym.tasks.STAND_START_PROBABILITY``), the jump from a standing start that every evaluation
+    trial and every user's robot begins with; measured on the Go2 and left out (docs/training.md, "Stage 6")."""
+    stand_starts_end: int | None = None
+    """Stage 7 (option, off on every robot): stand starts off again."""
     total: int = 3150
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
 
     def __post_init__(self) -> None:
-        later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand) if v is not None]
+        later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand, self.stand_starts,
+                             self.stand_starts_end) if v is not None]
+        if self.stand_starts_end is not None and (self.stand_starts is None or self.stand_starts_end <= self.stand_starts):
+            raise ValueError(f"OmniSchedule: stand_starts_end needs stand_starts before it, got {self}")
         stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]
         if not 0 <= self.tracking <= self.progress < self.total or any(v < 0 for v in later) \
                 or stands != sorted(stands):

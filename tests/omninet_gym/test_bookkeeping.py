@@ -4,6 +4,7 @@ terminations, pushes, the roll limit, and the success band to the millimetre."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -194,9 +195,10 @@ def test_success_band_to_the_millimetre():
 
 
 def test_training_schedules_follow_the_step_counter():
-    """The omni stage's schedules: command scale and take-off assist by step, the later stage's reward weights from
-    their step on (without touching the config), and a resume (set_training_step) lands on the same values."""
-    from omninet_gym.curriculum import assist_fraction, command_scale
+    """The omni stage's schedules: command scale and take-off assist by step, the later stages' reward weights and
+    command period from their step on (without touching the config), and a resume (set_training_step) lands on the
+    same values."""
+    from omninet_gym.curriculum import assist_fraction, command_scale, resampling_time, stand_start_probability
     from omninet_gym.tasks import omni_curriculum
 
     c = omni_curriculum("go2")
@@ -228,6 +230,22 @@ def test_training_schedules_follow_the_step_counter():
     assert env.reward_manager.terms["stand_quiet"].weight == -4.0
     env.step(torch.zeros(2, 12))
     assert env.reward_manager.terms["stand_quiet"].weight == -2.0 and yaw.weight == 2.0
+    assert c.stand_start_stages == () and env.commands.stand_start_probability == 0.0  # the optional stage 6: off
+    # the optional stand-start stages (OmniSchedule.stand_starts / stand_starts_end) from their steps on
+    cfg = make_cfg("jump", "go2", commands="omni")
+    cfg.curriculum = dataclasses.replace(c, stand_start_stages=((200, 0.75), (300, 0.0)))
+    env = make_env("jump", "go2", num_envs=2, cfg=cfg, seed=0)
+    for step, p in ((198, 0.0), (199, 0.75), (298, 0.75), (299, 0.0)):
+        env.set_training_step(step)
+        env.step(torch.zeros(2, 12))  # counts as step + 1
+        assert env.commands.stand_start_probability == p
+    assert env.cfg.commands.stand_start_probability == 0.0 and env.commands.resample_steps == round(10.0 / env.step_dt)
+    slower = dataclasses.replace(c, resampling_stages=((100, 3.0),))  # a later command period (option)
+    assert resampling_time(slower, 99, 10.0) == 10.0 and resampling_time(slower, 100, 10.0) == 3.0
+    with pytest.raises(ValueError, match="command period must be > 0"):
+        resampling_time(dataclasses.replace(c, resampling_stages=((0, 0.0),)), 0, 10.0)
+    with pytest.raises(ValueError, match=r"probability must be in \[0, 1\]"):
+        stand_start_probability(dataclasses.replace(c, stand_start_stages=((0, 1.5),)), 0, 0.0)
 
 
 def test_progress_terms_pay_linearly_in_the_commanded_sense():
@@ -261,3 +279,27 @@ def test_stand_quiet_counts_lifted_feet_and_bobbing_on_stand_commands_only():
     env.jump.contact[:] = torch.tensor([True, False, True, True])  # one foot lifted
     env.state.base_lin_vel_w[:, 2] = 0.5
     assert R.stand_quiet(env).tolist() == pytest.approx([0.25 + 0.25, 0.0, 0.0])
+
+
+def test_stand_starts_stand_then_jump():
+    """With stand_start_probability 1 every episode begins with a stand command (v = 0, yaw = 0, the stand height)
+    held for its stand_start_s draw, then gets a jump command (never another stand); a set command cancels it."""
+    cfg = make_cfg("jump", "go2", commands="omni")
+    cfg.commands.stand_start_probability, cfg.commands.stand_start_s = 1.0, (0.1, 0.3)
+    cfg.commands.stand_probability = 0.9  # the jump after a stand start is not drawn from these
+    env = make_env("jump", "go2", num_envs=64, cfg=cfg, seed=0)
+    env.reset(seed=3)
+    cmd = env.commands
+    assert (cmd.command[:, :3] == 0).all() and (cmd.command[:, 3] == cmd.cfg.stand_height).all()
+    until = cmd.stand_until.clone()
+    assert int(until.min()) >= 5 and int(until.max()) <= 15  # 0.1-0.3 s at 50 Hz
+    for k in range(1, 16):
+        env.step(torch.zeros(64, 12))
+        started = until <= k
+        assert cmd.is_jump[started].all() and not cmd.is_jump[~started].any()
+    assert (cmd.stand_until == 0).all()
+    env.reset(seed=4)
+    env.set_commands(torch.tensor([0.0, 0.0, 0.0, 0.32]))
+    for _ in range(16):
+        env.step(torch.zeros(64, 12))
+    assert not cmd.is_jump.any()  # the user's stand command held

@@ -30,7 +30,7 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
     the same preset structure on every robot, the numbers in each robot's spec."""
     from omninet_robots import ROBOTS, OmniSchedule
 
-    from omninet_gym.tasks import STEPS_PER_ITERATION, make_cfg
+    from omninet_gym.tasks import STAND_START_PROBABILITY, STEPS_PER_ITERATION, make_cfg
 
     for name, spec in ROBOTS.items():
         at = spec.omni_schedule
@@ -40,14 +40,24 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         stages = make_cfg("jump", name, commands="omni").curriculum.reward_stages
         starts = [i for i in (at.tracking, at.progress, at.quiet_stand, at.stepping_stand) if i is not None]
         assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in starts]
+        starts = make_cfg("jump", name, commands="omni").curriculum.stand_start_stages
+        expected = [] if at.stand_starts is None else [(at.stand_starts * STEPS_PER_ITERATION, STAND_START_PROBABILITY)]
+        if at.stand_starts_end is not None:
+            expected.append((at.stand_starts_end * STEPS_PER_ITERATION, 0.0))
+        assert starts == tuple(expected)
         assert cfg.num_steps_per_env == STEPS_PER_ITERATION
     # a stage the robot does not take stays off on a fine-tune past the chain's end too
     assert ROBOTS["aliengo"].omni_schedule.quiet_stand is None
     assert ROBOTS["aliengo"].omni_schedule.stepping_stand is None
+    assert ROBOTS["go2"].omni_schedule.stand_starts is None  # measured and left out (docs/training.md)
     assert make_train_cfg("omni", robot="aliengo").algorithm.entropy_coef_stages == []
     assert ROBOTS["go2"].omni_schedule == OmniSchedule()  # the Go2 chain as trained (docs/training.md)
     with pytest.raises(ValueError, match="OmniSchedule"):
         OmniSchedule(tracking=1600, progress=1500)
+    with_starts = OmniSchedule(stand_starts=3150, stand_starts_end=3400, total=3500)
+    assert with_starts.stand_starts == 3150
+    with pytest.raises(ValueError, match="stand_starts_end needs stand_starts"):
+        OmniSchedule(stand_starts_end=3400)
     with pytest.raises(ValueError, match="OmniSchedule"):  # stage 5 before stage 4 would end the chain at -4
         OmniSchedule(quiet_stand=2900, stepping_stand=2500)
     with pytest.raises(ValueError, match="unknown robot"):
