@@ -22,6 +22,10 @@ class CommandManager:
         self.num_envs = num_envs
         self.device = device
         self.gen = generator
+        lo, hi = cfg.stand_start_s
+        if not 0.0 <= cfg.stand_start_probability <= 1.0 or not 0.0 <= lo <= hi:
+            raise ValueError("commands: stand_start_probability must be in [0, 1] and stand_start_s a range "
+                             f"0 <= lo <= hi [s], got {cfg.stand_start_probability} and {cfg.stand_start_s}")
         self.command = torch.zeros(num_envs, 4, device=device)
         self.step_dt = step_dt
         self.resample_steps = max(1, round(cfg.resampling_time_s / step_dt))

@@ -303,3 +303,7 @@ def test_stand_starts_stand_then_jump():
     for _ in range(16):
         env.step(torch.zeros(64, 12))
     assert not cmd.is_jump.any()  # the user's stand command held
+    bad = make_cfg("jump", "go2", commands="omni")
+    bad.commands.stand_start_s = (2.0, 0.4)
+    with pytest.raises(ValueError, match="stand_start_s a range"):
+        make_env("jump", "go2", num_envs=2, cfg=bad, seed=0)
