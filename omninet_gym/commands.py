@@ -36,6 +36,7 @@ class CommandManager:
         change it)."""
         self.stand_until = torch.zeros(num_envs, dtype=torch.long, device=device)
         """Episode step at which a stand start's jump command is drawn (0: no stand start pending)."""
+        self._stand_starts_drawn = False  # until then resample_due skips the stand-start check (no per-step sync)
         self.scale = 1.0
         """Factor on drawn v_x, v_y and yaw-rate commands (the command curriculum, ``omninet_gym.curriculum``)."""
 
@@ -58,6 +59,7 @@ class CommandManager:
         ids = env_ids[self._uniform(int(env_ids.numel()), 0, 1) < p]
         if ids.numel() == 0:
             return
+        self._stand_starts_drawn = True
         lo, hi = self.cfg.stand_start_s
         steps = (self._uniform(int(ids.numel()), lo, hi) / self.step_dt).round().long().clamp_min(1)
         self.command[ids] = torch.tensor([0.0, 0.0, 0.0, self.cfg.stand_height], device=self.device)
@@ -94,6 +96,8 @@ class CommandManager:
         ids = due.nonzero().squeeze(-1)
         if ids.numel():
             self.resample(ids)
+        if not self._stand_starts_drawn:
+            return
         ends = (self.stand_until > 0) & (episode_length >= self.stand_until)  # a stand start's jump begins
         ids = ends.nonzero().squeeze(-1)
         if ids.numel():

@@ -87,7 +87,7 @@ class CommandsCfg:
     """Height commands below this are stand/trot commands (authors' mask)."""
     stand_start_probability: float = 0.0
     """Share of episodes that begin with a stand command held for a ``stand_start_s`` draw and then switch to a
-    jump command: jumps from a standing start, as a user's robot begins (the ``omni`` chain's stage 6)."""
+    jump command: jumps from a standing start, as a user's robot begins (the ``omni`` chain's optional stage 6)."""
     stand_start_s: tuple[float, float] = (0.4, 2.0)
     """Range [s] of the stand before the first jump command of a stand start."""
     clip_out_of_range: bool = True

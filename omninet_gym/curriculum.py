@@ -8,6 +8,8 @@ resumed run restores from its checkpoint's iteration), so a run can stop and res
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 
 from .config import CurriculumCfg
@@ -39,27 +41,30 @@ def reward_weights(cfg: CurriculumCfg, step: int) -> dict[str, float]:
     return out
 
 
+def _latest(stages: tuple[tuple[int, float], ...], step: int, default: float, name: str,
+            ok: Callable[[float], bool], need: str) -> float:
+    """Value of the latest of ``stages`` (step, value) begun at ``step``, else ``default``; a value failing ``ok``
+    raises, naming the config field ``name``."""
+    out = default
+    for at, value in sorted(stages, key=lambda stage: stage[0]):
+        if not ok(value):
+            raise ValueError(f"{name}: {need}, got {value} at step {at}")
+        if step >= at:
+            out = value
+    return out
+
+
 def resampling_time(cfg: CurriculumCfg, step: int, default: float) -> float:
     """Command resampling period [s] at ``step``: the latest ``resampling_stages`` entry begun, else ``default``."""
-    out = default
-    for at, seconds in sorted(cfg.resampling_stages, key=lambda stage: stage[0]):
-        if not seconds > 0:
-            raise ValueError(f"resampling_stages: a command period must be > 0 s, got {seconds} at step {at}")
-        if step >= at:
-            out = seconds
-    return out
+    return _latest(cfg.resampling_stages, step, default, "resampling_stages", lambda v: v > 0,
+                   "a command period must be > 0 s")
 
 
 def stand_start_probability(cfg: CurriculumCfg, step: int, default: float) -> float:
     """Share of episode starts that are stand starts at ``step``: the latest ``stand_start_stages`` entry begun,
     else ``default``."""
-    out = default
-    for at, p in sorted(cfg.stand_start_stages, key=lambda stage: stage[0]):
-        if not 0.0 <= p <= 1.0:
-            raise ValueError(f"stand_start_stages: a probability must be in [0, 1], got {p} at step {at}")
-        if step >= at:
-            out = p
-    return out
+    return _latest(cfg.stand_start_stages, step, default, "stand_start_stages", lambda v: 0.0 <= v <= 1.0,
+                   "a probability must be in [0, 1]")
 
 
 def scheduled_terms(cfg: CurriculumCfg) -> set[str]:

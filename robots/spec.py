@@ -77,7 +77,7 @@ class OmniSchedule:
     stand_starts: int | None = None
     """Stage 6 (option, off on every robot): 75 % of the episodes begin with a stand of 0.4-2 s and then a jump
     command (``omninet_gym.tasks.STAND_START_PROBABILITY``), the jump from a standing start that every evaluation
-    trial and every user's robot begins with; measured on the Go2 and left out (docs/training.md, "Stage 6")."""
+    trial and every user's robot begins with; measured on the Go2 and left out (docs/training.md, "First jumps from a stand")."""
     stand_starts_end: int | None = None
     """Stage 7 (option, off on every robot): stand starts off again."""
     total: int = 3150

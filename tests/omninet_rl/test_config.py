@@ -54,10 +54,10 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
     assert ROBOTS["go2"].omni_schedule == OmniSchedule()  # the Go2 chain as trained (docs/training.md)
     with pytest.raises(ValueError, match="OmniSchedule"):
         OmniSchedule(tracking=1600, progress=1500)
-    with_starts = OmniSchedule(stand_starts=3150, stand_starts_end=3400, total=3500)
-    assert with_starts.stand_starts == 3150
-    with pytest.raises(ValueError, match="stand_starts_end needs stand_starts"):
-        OmniSchedule(stand_starts_end=3400)
+    OmniSchedule(stand_starts=3150, stand_starts_end=3400, total=3500)  # the optional stages 6 and 7: accepted
+    for bad in ({"stand_starts_end": 3400}, {"stand_starts": 3150, "stand_starts_end": 3150}):
+        with pytest.raises(ValueError, match="stand_starts_end needs stand_starts"):
+            OmniSchedule(**bad)
     with pytest.raises(ValueError, match="OmniSchedule"):  # stage 5 before stage 4 would end the chain at -4
         OmniSchedule(quiet_stand=2900, stepping_stand=2500)
     with pytest.raises(ValueError, match="unknown robot"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import math
 
@@ -98,6 +99,11 @@ def test_trial_metrics_and_summary():
     assert set(m) == set(ev.ALL_METRICS)
     assert m["success_rate"] == 1.0 and m["first_jump_success"] == 1.0
     assert m["first_jump_apex"] == pytest.approx(jumps[0].apex_height)
+    missed = dataclasses.replace(jumps[0], success=False, apex_height=jumps[0].apex_height - 0.1)
+    for order, first in (([missed, jumps[0]], 0.0), ([jumps[0], missed], 1.0)):  # the first jump, not the mean
+        mm = ev.trial_metrics(tr, order, limits)
+        assert mm["success_rate"] == 0.5 and mm["first_jump_success"] == first
+        assert mm["first_jump_apex"] == pytest.approx(order[0].apex_height)
     assert m["peak_torque_calf"] == pytest.approx(40.0)
     assert m["peak_torque_ratio_calf"] == pytest.approx(40.0 / 45.43)
     assert m["peak_joint_speed_calf"] == pytest.approx(14.0)
