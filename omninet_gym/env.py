@@ -191,6 +191,7 @@ class OmniJumpEnv(gym.Env):
             base_xy=s.base_pos[:, :2],
             height_cmd=self.commands.command[:, 3],
             is_jump_cmd=self.commands.is_jump,
+            feet_z_body=s.foot_pos_b[..., 2].mean(dim=-1),
         )
         self._curriculum()
 

@@ -22,6 +22,9 @@ import torch
 
 from .config import JumpCfg
 
+NO_TUCK = -1.0
+"""``JumpTracker.tuck`` outside a flight: below any foot height a leg reaches [m]."""
+
 
 class Phase(enum.IntEnum):
     """Jump phase of an env (paper Fig. 7 colours: standing, take-off, flight, landing)."""
@@ -80,6 +83,9 @@ class JumpTracker:
         """Seconds each foot has been off the ground (filtered contact)."""
         self.feet_air_time_at_contact = torch.zeros(n, 4, device=device)
         """On a foot's first contact step: how long it was in the air; 0 otherwise (the gait reward's input)."""
+        self.tuck = torch.full((n,), NO_TUCK, device=device)
+        """Highest mean foot height in the body frame [m] of the current flight (``NO_TUCK`` on the ground): how far
+        the legs were drawn up; kept on the touch-down step like ``apex`` (``evaluate``'s min_feet_height_body)."""
 
     def reset(self, env_ids: torch.Tensor) -> None:
         """Forget all jump state of ``env_ids`` (episode start)."""
@@ -94,6 +100,7 @@ class JumpTracker:
         ):
             t[env_ids] = False
         self.apex[env_ids] = self.nominal_height
+        self.tuck[env_ids] = NO_TUCK
         self.air_time[env_ids] = 0.0
         self.since_touchdown[env_ids] = 1e6
         self.phase[env_ids] = Phase.STANCE
@@ -111,13 +118,16 @@ class JumpTracker:
         base_xy: torch.Tensor,
         height_cmd: torch.Tensor,
         is_jump_cmd: torch.Tensor,
+        feet_z_body: torch.Tensor | None = None,
     ) -> None:
-        """Advance one policy step. ``foot_force_z`` (N, 4) vertical contact force magnitudes, the others (N,)."""
+        """Advance one policy step. ``foot_force_z`` (N, 4) vertical contact force magnitudes, the others (N,);
+        ``feet_z_body`` the mean foot height in the body frame (N,), for ``tuck`` (left at ``NO_TUCK`` without)."""
         c = self.cfg
         # the previous touch-down closed its flight (kept until now so rewards could read its apex)
         closed = self.touchdown
         self.in_flight = self.in_flight & ~closed
         self.apex = torch.where(closed, torch.full_like(self.apex, self.nominal_height), self.apex)
+        self.tuck = torch.where(closed, torch.full_like(self.tuck, NO_TUCK), self.tuck)
         self.air_time = torch.where(closed, 0.0, self.air_time)
         contact = foot_force_z > c.contact_force
         self.contact_filt = contact | self.contact
@@ -132,6 +142,8 @@ class JumpTracker:
         self.touchdown = self.in_flight & any_contact
         flying = self.in_flight & self.mid_air
         self.apex = torch.where(flying, torch.maximum(self.apex, base_height), self.apex)
+        if feet_z_body is not None:
+            self.tuck = torch.where(flying, torch.maximum(self.tuck, feet_z_body), self.tuck)
         self.air_time = torch.where(flying, self.air_time + self.step_dt, self.air_time)
         td = self.touchdown
         self.success = td & is_jump_cmd & ((self.apex - height_cmd).abs() < c.success_tolerance)

@@ -146,6 +146,25 @@ def stand_quiet(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
     return (lifted + env.state.base_lin_vel_w[:, 2] ** 2) * stand
 
 
+def flight_tuck(env: OmniJumpEnv, untucked: float = -0.30, tucked: float = -0.15) -> torch.Tensor:
+    """On the touch-down of a successful jump: the share of the way from ``untucked`` to ``tucked`` [m] that the
+    flight's highest mean foot height in the body frame reached, in [0, 1] (shaping option, not in Table I). Paid
+    once per jump and only for a jump that met its height, so, unlike the per-step pose terms, skipping or
+    lowering jumps does not pay; ``tucked`` is the tuck target of docs/results.md (paper Table IV: -0.05 m)."""
+    share = ((env.jump.tuck - untucked) / (tucked - untucked)).clamp(0.0, 1.0)
+    return share * env.jump.success
+
+
+def fall(env: OmniJumpEnv) -> torch.Tensor:
+    """1 on the step a termination ends the episode (a fall; time-outs and leaving the terrain do not count): the
+    termination penalty of Isaac Lab and legged_gym (shaping option, not in Table I). Rewards are computed after the
+    terminations of the same step (``OmniJumpEnv.step``)."""
+    terminated = env.termination_manager.terminated
+    if terminated is None:
+        raise RuntimeError("the fall reward needs the terminations of this step; compute them first")
+    return terminated.float()
+
+
 def base_height(env: OmniJumpEnv, target: float = 0.32) -> torch.Tensor:
     """(z - target)^2: keep the trot's base height."""
     return (env.state.base_height - target) ** 2

@@ -262,6 +262,14 @@ OMNI_COMMANDS = CommandsCfg(
 STAND_START_PROBABILITY = 0.75
 """Share of episodes that begin with a stand start in the ``omni`` chain's optional stage 6 (``CommandsCfg``)."""
 
+FALL_PENALTY = -200.0
+"""Weight of the ``fall`` reward in the ``omni`` chain's optional stage 8: -4 per fall after the dt scaling, about
+five successful jumps at the chain's weights (40 x 0.02 each)."""
+
+TUCK_WEIGHT = 20.0
+"""Weight of the ``flight_tuck`` reward in the ``omni`` chain's optional stage 9: a fully tucked successful jump
+earns half of what its success does (``successful_jump`` 40 in ``flight_authors``)."""
+
 STEPS_PER_ITERATION = 24
 """Env steps per learning iteration of the training presets (``cpu``, ``omni``): the unit of the schedules."""
 
@@ -287,6 +295,10 @@ def omni_curriculum(robot: str = "go2") -> CurriculumCfg:
             None if at.quiet_stand is None else (at.quiet_stand * it, {"stand_quiet": -4.0}),
             # stage 5: a stand that may step (at -4.0 heavy robots on slippery ground slid and fell standing)
             None if at.stepping_stand is None else (at.stepping_stand * it, {"stand_quiet": -2.0}),
+            # stage 8 (option): a penalty on falls
+            None if at.fall_penalty is None else (at.fall_penalty * it, {"fall": FALL_PENALTY}),
+            # stage 9 (option): a tuck bonus per successful jump
+            None if at.tuck is None else (at.tuck * it, {"flight_tuck": TUCK_WEIGHT}),
         ) if stage is not None),
         # stage 6 (option): stand starts (first jumps from a stand were 4-7 cm low; docs/training.md)
         stand_start_stages=tuple(stage for stage in (

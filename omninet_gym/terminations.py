@@ -71,6 +71,8 @@ class TerminationManager:
                 raise ValueError(f"unknown contact body group {group!r}; valid: {list(BODY_GROUP_COLUMNS)}")
         self.cfg = cfg
         self.last: dict[str, torch.Tensor] = {}
+        self.terminated: torch.Tensor | None = None
+        """(N,) bool: the last step's terminations (falls and blow-ups, not time-outs); read by the ``fall`` reward."""
 
     def compute(self, env: OmniJumpEnv, diverged: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(terminated, truncated), each (N,) bool; a blown-up env (``diverged``) terminates."""
@@ -83,6 +85,7 @@ class TerminationManager:
                 truncated |= value
             else:
                 terminated |= value
+        self.terminated = terminated
         return terminated, truncated & ~terminated
 
     def episode_log(self, env_ids: torch.Tensor) -> dict[str, float]:

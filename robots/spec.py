@@ -80,12 +80,18 @@ class OmniSchedule:
     trial and every user's robot begins with; measured on the Go2 and left out (docs/training.md, "First jumps from a stand")."""
     stand_starts_end: int | None = None
     """Stage 7 (option, off on every robot): stand starts off again."""
+    fall_penalty: int | None = None
+    """Stage 8 (option, off on every robot): a termination penalty (the ``fall`` reward at
+    ``omninet_gym.tasks.FALL_PENALTY``) from this iteration on."""
+    tuck: int | None = None
+    """Stage 9 (option, off on every robot): the per-jump tuck bonus (the ``flight_tuck`` reward at
+    ``omninet_gym.tasks.TUCK_WEIGHT``) from this iteration on."""
     total: int = 3150
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
 
     def __post_init__(self) -> None:
         later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand, self.stand_starts,
-                             self.stand_starts_end) if v is not None]
+                             self.stand_starts_end, self.fall_penalty, self.tuck) if v is not None]
         if self.stand_starts_end is not None and (self.stand_starts is None or self.stand_starts_end <= self.stand_starts):
             raise ValueError(f"OmniSchedule: stand_starts_end needs stand_starts before it, got {self}")
         stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]

@@ -7,7 +7,7 @@ import torch
 
 from omninet_gym import Phase, make_cfg, make_env
 from omninet_gym.config import JumpCfg
-from omninet_gym.jump import JumpTracker
+from omninet_gym.jump import NO_TUCK, JumpTracker
 
 
 def scripted_hop(env, steps: int = 110) -> list[dict]:
@@ -142,6 +142,25 @@ def test_tracker_synthetic_contacts():
     assert tr.num_jumps[0] == 1 and tr.num_success[0] == 1
     # the flight starts on the first mid-air step (k=3) and ends at touch-down (k=6): 0.3 m
     assert float(tr.jump_displacement[0, 0]) == pytest.approx(0.3) and float(tr.takeoff_xy[0, 0]) == pytest.approx(0.3)
+
+
+def test_tuck_is_the_flight_highest_mean_foot_height():
+    """``tuck``: the highest body-frame foot height of the flight's mid-air steps, kept on the touch-down step
+    (for the reward), reset after it and at episode start."""
+    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
+    on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
+    seq = [on, on, off, off, off, on, on]
+    feet = [-0.20, -0.38, -0.36, -0.22, -0.30, -0.10, -0.38]  # -0.20 before the flight and -0.10 at touch-down
+    tucks = []
+    for f, z in zip(seq, feet):
+        tr.update(f, torch.tensor([0.4]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
+                  torch.tensor([True]), feet_z_body=torch.tensor([z]))
+        tucks.append(float(tr.tuck[0]))
+    assert tucks[:3] == [NO_TUCK] * 3  # the first free step is still in contact through the filter
+    assert tucks[3:6] == pytest.approx([-0.22, -0.22, -0.22]) and tucks[6] == NO_TUCK
+    tr.tuck[:] = 0.0
+    tr.reset(torch.tensor([0]))
+    assert float(tr.tuck[0]) == NO_TUCK
 
 
 def test_pose_terms_switch_with_phase(hop):

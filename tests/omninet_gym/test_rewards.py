@@ -77,6 +77,16 @@ def test_successful_jump():
     close(R.successful_jump(fake_env()), [1.0, 0.0])
 
 
+def test_flight_tuck_pays_successful_jumps_by_their_tuck():
+    env = fake_env()
+    env.jump.tuck = torch.tensor([-0.20, -0.10])
+    close(R.flight_tuck(env), [2 / 3, 0.0])  # env 1 tucked fully but did not succeed
+    env.jump.success = torch.tensor([True, True])
+    close(R.flight_tuck(env), [2 / 3, 1.0])
+    env.jump.tuck = torch.tensor([-0.35, -1.0])  # below the untucked height, or no flight
+    close(R.flight_tuck(env), [0.0, 0.0])
+
+
 def test_lin_vel_tracking_in_heading_frame():
     env = fake_env()
     # env 0: yaw 0, v=(1, 0) vs (0.8, 0.1): err 0.04 + 0.01; env 1: yaw 90deg, world v (0, 0.5) = heading (0.5, 0)

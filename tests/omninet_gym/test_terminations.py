@@ -7,6 +7,7 @@ import math
 import torch
 
 from omninet_gym import make_cfg, make_env
+from omninet_gym.rewards import fall
 
 
 def _pose(env, z: float, roll: float = 0.0, joints=None):
@@ -24,6 +25,16 @@ def test_trunk_on_ground_terminates(quiet_env):
     _, _, term, trunc, extras = env.step(torch.zeros(2, 12))
     assert bool(term[0]) and not bool(term[1]) and not trunc.any()
     assert extras["log"]["Episode_Termination/body_contact"] == 1.0
+    assert fall(env).tolist() == [1.0, 0.0]  # the termination penalty's term sees this step's falls
+
+
+def test_fall_reward_ignores_time_outs():
+    env = make_env("jump", "go2", num_envs=2, cfg=make_cfg("jump", "go2", play=True))
+    env.reset()
+    env.episode_length_buf[0] = env.max_episode_length
+    _, _, term, trunc, _ = env.step(torch.zeros(2, 12))
+    assert bool(trunc[0]) and not term.any() and fall(env).tolist() == [0.0, 0.0]
+    env.close()
 
 
 def test_upside_down_terminates_by_roll(quiet_env):

@@ -38,7 +38,8 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         entropy = [] if at.low_entropy is None else [(at.low_entropy, 0.0025)]
         assert cfg.max_iterations == at.total and cfg.algorithm.entropy_coef_stages == entropy
         stages = make_cfg("jump", name, commands="omni").curriculum.reward_stages
-        starts = [i for i in (at.tracking, at.progress, at.quiet_stand, at.stepping_stand) if i is not None]
+        starts = [i for i in (at.tracking, at.progress, at.quiet_stand, at.stepping_stand, at.fall_penalty)
+                  if i is not None]
         assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in starts]
         starts = make_cfg("jump", name, commands="omni").curriculum.stand_start_stages
         expected = [] if at.stand_starts is None else [(at.stand_starts * STEPS_PER_ITERATION, STAND_START_PROBABILITY)]
@@ -55,6 +56,8 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
     with pytest.raises(ValueError, match="OmniSchedule"):
         OmniSchedule(tracking=1600, progress=1500)
     OmniSchedule(stand_starts=3150, stand_starts_end=3400, total=3500)  # the optional stages 6 and 7: accepted
+    with pytest.raises(ValueError, match="OmniSchedule"):
+        OmniSchedule(fall_penalty=-1)
     for bad in ({"stand_starts_end": 3400}, {"stand_starts": 3150, "stand_starts_end": 3150}):
         with pytest.raises(ValueError, match="stand_starts_end needs stand_starts"):
             OmniSchedule(**bad)
@@ -62,6 +65,25 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         OmniSchedule(quiet_stand=2900, stepping_stand=2500)
     with pytest.raises(ValueError, match="unknown robot"):
         make_train_cfg("omni", robot="spot")
+
+
+def test_optional_fall_penalty_stage_sets_the_fall_term(monkeypatch):
+    """``OmniSchedule.fall_penalty`` adds the ``fall`` reward at ``FALL_PENALTY`` from its iteration on; the env
+    keeps the term (weight 0) before then."""
+    import dataclasses
+
+    from omninet_robots import ROBOTS, OmniSchedule
+
+    from omninet_gym import make_env
+    from omninet_gym.tasks import FALL_PENALTY, STEPS_PER_ITERATION, make_cfg
+
+    schedule = OmniSchedule(stand_starts=3150, fall_penalty=3400, total=3600)
+    monkeypatch.setitem(ROBOTS, "go2", dataclasses.replace(ROBOTS["go2"], omni_schedule=schedule))
+    cfg = make_cfg("jump", "go2", commands="omni")
+    assert cfg.curriculum.reward_stages[-1] == (3400 * STEPS_PER_ITERATION, {"fall": FALL_PENALTY})
+    env = make_env("jump", "go2", num_envs=2, cfg=cfg)
+    assert env.reward_manager.terms["fall"].weight == 0.0
+    env.close()
 
 
 def test_rsl_rl_dict_is_the_paper_architecture():
