@@ -114,6 +114,9 @@ class CurriculumCfg:
     stand_start_stages: tuple[tuple[int, float], ...] = ()
     """Later stand starts: (policy steps per env, ``stand_start_probability``); from its step on, episodes that
     begin draw a stand start with that probability instead of the commands config's (the latest stage applies)."""
+    stand_pose_stages: tuple[tuple[int, float], ...] = ()
+    """Later stand-pose starts: (policy steps per env, ``DomainRandCfg.stand_pose_start_fraction``); from its step
+    on, that share of the resets starts at rest in the stand (the latest stage applies)."""
     resampling_stages: tuple[tuple[int, float], ...] = ()
     """Later command periods: (policy steps per env, ``resampling_time_s``); from its step on the commands are
     redrawn at that period instead of the commands config's (the latest stage by step applies)."""
@@ -246,6 +249,13 @@ class DomainRandCfg:
     """Planar base velocity U(+-value) [m/s] per axis of a landing start."""
     landing_yaw_rate: float = 2.0
     """Yaw rate U(+-value) [rad/s] of a landing start."""
+    stand_pose_start_fraction: float = 0.0
+    """Share of resets that start at rest in the robot's straight-legged stand (``RobotSpec.stand_joint_pos``, each
+    joint x U(``stand_pose_scale``), no initial velocity, the previous action the one holding that pose; 0
+    disables): the state a stand command leaves the robot in, from which every first jump of a user's robot starts.
+    Unlike a stand command held before the first jump command, the command stays what the episode drew."""
+    stand_pose_scale: tuple[float, float] = (0.95, 1.05)
+    """Joint noise of a stand-pose start (elementwise factor on ``RobotSpec.stand_joint_pos``)."""
 
 
 @dataclass

@@ -67,6 +67,13 @@ def stand_start_probability(cfg: CurriculumCfg, step: int, default: float) -> fl
                    "a probability must be in [0, 1]")
 
 
+def stand_pose_fraction(cfg: CurriculumCfg, step: int, default: float) -> float:
+    """Share of resets that start in the stand pose at ``step``: the latest ``stand_pose_stages`` entry begun, else
+    ``default``."""
+    return _latest(cfg.stand_pose_stages, step, default, "stand_pose_stages", lambda v: 0.0 <= v <= 1.0,
+                   "a share must be in [0, 1]")
+
+
 def scheduled_terms(cfg: CurriculumCfg) -> set[str]:
     """Reward terms some stage sets (kept by the reward manager even while their weight is 0)."""
     return {name for _, weights in cfg.reward_stages for name in weights}

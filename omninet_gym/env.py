@@ -26,6 +26,7 @@ from .curriculum import (
     resampling_time,
     reward_weights,
     scheduled_terms,
+    stand_pose_fraction,
     stand_start_probability,
 )
 from .deployment import deployment_info
@@ -290,6 +291,9 @@ class OmniJumpEnv(gym.Env):
         self.commands.resample_steps = max(1, round(period / self.step_dt))
         self.commands.stand_start_probability = stand_start_probability(
             c, self.common_step_counter, self.cfg.commands.stand_start_probability)
+        if c.stand_pose_stages:
+            self.randomizer.stand_pose_fraction = stand_pose_fraction(
+                c, self.common_step_counter, self.cfg.randomization.stand_pose_start_fraction)
         weights = reward_weights(c, self.common_step_counter)
         if weights and weights != self._stage_weights:
             self.reward_manager.set_weights(weights)
@@ -329,7 +333,13 @@ class OmniJumpEnv(gym.Env):
         self.spawn_xy[env_ids] = qpos[:, :2]
         self.xy_history.fill(env_ids, qpos[:, :2])
         self.action[env_ids] = 0.0
-        self.last_action[env_ids] = 0.0
+        stand = self.randomizer.stand_pose_starts
+        if self.randomizer.stand_pose_fraction > 0 and bool(stand.any()):
+            # a stand-pose start: the previous action is the one that holds the pose
+            a = self.cfg.actions
+            hold = (qpos[stand, 7:] - self.default_joint_pos) / a.scale
+            self.action[env_ids[stand]] = hold.clamp(-a.clip, a.clip)
+        self.last_action[env_ids] = self.action[env_ids]
         self._refresh_state(env_ids)
         frame = self._policy_frame()
         self.history.fill(env_ids, frame[env_ids])

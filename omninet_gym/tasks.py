@@ -270,6 +270,9 @@ TUCK_WEIGHT = 20.0
 """Weight of the ``flight_tuck`` reward in the ``omni`` chain's optional stage 9: a fully tucked successful jump
 earns half of what its success does (``successful_jump`` 40 in ``flight_authors``)."""
 
+STAND_POSE_FRACTION = 0.5
+"""Share of resets that start at rest in the stand in the ``omni`` chain's optional stage 10."""
+
 STEPS_PER_ITERATION = 24
 """Env steps per learning iteration of the training presets (``cpu``, ``omni``): the unit of the schedules."""
 
@@ -306,6 +309,8 @@ def omni_curriculum(robot: str = "go2") -> CurriculumCfg:
             # stage 7: stand starts off again
             None if at.stand_starts_end is None else (at.stand_starts_end * it, 0.0),
         ) if stage is not None),
+        # stage 10 (option): starts at rest in the stand, the command the episode drew
+        stand_pose_stages=() if at.stand_poses is None else ((at.stand_poses * it, STAND_POSE_FRACTION),),
     )
 
 

@@ -86,12 +86,15 @@ class OmniSchedule:
     tuck: int | None = None
     """Stage 9 (option, off on every robot): the per-jump tuck bonus (the ``flight_tuck`` reward at
     ``omninet_gym.tasks.TUCK_WEIGHT``) from this iteration on."""
+    stand_poses: int | None = None
+    """Stage 10 (option, off on every robot): from this iteration on, ``omninet_gym.tasks.STAND_POSE_FRACTION`` of
+    the resets start at rest in the robot's stand (``DomainRandCfg.stand_pose_start_fraction``)."""
     total: int = 3150
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
 
     def __post_init__(self) -> None:
         later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand, self.stand_starts,
-                             self.stand_starts_end, self.fall_penalty, self.tuck) if v is not None]
+                             self.stand_starts_end, self.fall_penalty, self.tuck, self.stand_poses) if v is not None]
         if self.stand_starts_end is not None and (self.stand_starts is None or self.stand_starts_end <= self.stand_starts):
             raise ValueError(f"OmniSchedule: stand_starts_end needs stand_starts before it, got {self}")
         stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]
@@ -130,6 +133,9 @@ class RobotSpec:
     """Body-frame (left-front, left-rear) foot positions [m] of the pre-landing (extended stance) pose target."""
     ik_hip_angle: float
     """Hip angle [rad] (left +, right -) the pose targets use instead of the IK's own (the authors' choice)."""
+    stand_joint_pos: tuple[float, ...] | None = None
+    """Joint angles (12, policy order) of the straight-legged stand the jump policy holds on a stand command: where
+    ``DomainRandCfg.stand_pose_start_fraction`` starts episodes (None: that option is refused)."""
     omni_schedule: OmniSchedule = OmniSchedule()
     """Stage iterations of the ``omni`` training chain on this robot."""
 

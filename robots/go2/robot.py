@@ -18,4 +18,7 @@ GO2 = RobotSpec(
     aerial_feet=((0.201, 0.144, -0.146), (-0.279, 0.144, -0.146)),
     pre_landing_feet=((0.194, 0.156, -0.316), (-0.193, 0.156, -0.316)),
     ik_hip_angle=0.04,  # authors' IK comment "go2: 4, aliengo: 6" (x 0.01 rad)
+    # the shipped jump policy's stand on a stand command (200 randomised robots, 1-3 s): thighs 0.58-0.65, calves
+    # -0.86 to -0.96, base 0.41 m; hips at the default angle
+    stand_joint_pos=leg_pose((-0.05, 0.65, -0.92), (-0.05, 0.61, -0.86)),
 )

@@ -210,6 +210,33 @@ def test_landing_starts_fall_from_above_and_only_in_their_share():
     assert h[falling].mean() > h[~falling].mean() + 0.03
 
 
+def test_stand_pose_starts_begin_at_rest_in_the_stand_and_hold_it():
+    """``stand_pose_start_fraction``: that share of resets starts at rest in the robot's straight-legged stand, the
+    previous action the one that holds it; the other starts keep their noise; a robot without a stand pose refuses."""
+    from omninet_robots import GO2
+
+    cfg = make_cfg("jump", "go2")
+    assert cfg.randomization.stand_pose_start_fraction == 0.0
+    cfg.randomization = dataclasses.replace(cfg.randomization, stand_pose_start_fraction=0.5)
+    env = make_env("jump", "go2", num_envs=200, seed=3, cfg=cfg)
+    env.reset()
+    stand = env.randomizer.stand_pose_starts
+    assert 0.35 < stand.float().mean() < 0.65
+    pose = torch.tensor(GO2.stand_joint_pos)
+    q = env.state.joint_pos
+    assert ((q[stand] / pose - 1).abs() < 0.051).all() and ((q[~stand] / pose - 1).abs() > 0.06).any()
+    assert env.state.base_lin_vel_w[stand].abs().max() < 1e-3 and env.state.base_lin_vel_w[~stand].abs().max() > 0.1
+    held = env.default_joint_pos + env.cfg.actions.scale * env.action
+    torch.testing.assert_close(held[stand], q[stand], atol=1e-5, rtol=0)
+    assert (env.action[~stand] == 0).all() and torch.equal(env.last_action, env.action)
+    assert (env.state.base_height[stand] - 0.41).abs().max() < 0.03  # feet on the ground, not dropped
+    env.close()
+    cfg = make_cfg("jump", "aliengo")
+    cfg.randomization = dataclasses.replace(cfg.randomization, stand_pose_start_fraction=0.5)
+    with pytest.raises(ValueError, match="stand_joint_pos"):
+        make_env("jump", "aliengo", num_envs=2, cfg=cfg)
+
+
 @pytest.mark.parametrize("yaw_range", [0.0, math.pi])
 def test_rough_ground_spawns_spread_out_and_standing_on_the_bumps(yaw_range):
     """On rough ground episodes start at x, y drawn over ``TerrainCfg.spawn_spread`` (different bumps per env),

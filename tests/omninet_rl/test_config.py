@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+import torch
 import yaml
 
 from omninet_rl.config import TrainCfg, make_train_cfg
@@ -38,8 +39,8 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         entropy = [] if at.low_entropy is None else [(at.low_entropy, 0.0025)]
         assert cfg.max_iterations == at.total and cfg.algorithm.entropy_coef_stages == entropy
         stages = make_cfg("jump", name, commands="omni").curriculum.reward_stages
-        starts = [i for i in (at.tracking, at.progress, at.quiet_stand, at.stepping_stand, at.fall_penalty)
-                  if i is not None]
+        starts = [i for i in (at.tracking, at.progress, at.quiet_stand, at.stepping_stand, at.fall_penalty,
+                              at.tuck) if i is not None]
         assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in starts]
         starts = make_cfg("jump", name, commands="omni").curriculum.stand_start_stages
         expected = [] if at.stand_starts is None else [(at.stand_starts * STEPS_PER_ITERATION, STAND_START_PROBABILITY)]
@@ -67,22 +68,33 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         make_train_cfg("omni", robot="spot")
 
 
-def test_optional_fall_penalty_stage_sets_the_fall_term(monkeypatch):
-    """``OmniSchedule.fall_penalty`` adds the ``fall`` reward at ``FALL_PENALTY`` from its iteration on; the env
-    keeps the term (weight 0) before then."""
+def test_optional_stages_set_their_terms_and_starts(monkeypatch):
+    """``OmniSchedule.fall_penalty`` / ``tuck`` add the ``fall`` / ``flight_tuck`` rewards at their weights from
+    their iterations on (the env keeps the terms at weight 0 before then); ``stand_poses`` switches the stand-pose
+    starts on at ``STAND_POSE_FRACTION``."""
     import dataclasses
 
     from omninet_robots import ROBOTS, OmniSchedule
 
     from omninet_gym import make_env
-    from omninet_gym.tasks import FALL_PENALTY, STEPS_PER_ITERATION, make_cfg
+    from omninet_gym.tasks import FALL_PENALTY, STAND_POSE_FRACTION, STEPS_PER_ITERATION, TUCK_WEIGHT, make_cfg
 
-    schedule = OmniSchedule(stand_starts=3150, fall_penalty=3400, total=3600)
+    it = STEPS_PER_ITERATION
+    schedule = OmniSchedule(stand_starts=3150, fall_penalty=3400, tuck=3500, stand_poses=3600, total=3700)
     monkeypatch.setitem(ROBOTS, "go2", dataclasses.replace(ROBOTS["go2"], omni_schedule=schedule))
     cfg = make_cfg("jump", "go2", commands="omni")
-    assert cfg.curriculum.reward_stages[-1] == (3400 * STEPS_PER_ITERATION, {"fall": FALL_PENALTY})
+    assert cfg.curriculum.reward_stages[-2:] == ((3400 * it, {"fall": FALL_PENALTY}),
+                                                 (3500 * it, {"flight_tuck": TUCK_WEIGHT}))
+    assert cfg.curriculum.stand_pose_stages == ((3600 * it, STAND_POSE_FRACTION),)
     env = make_env("jump", "go2", num_envs=2, cfg=cfg)
-    assert env.reward_manager.terms["fall"].weight == 0.0
+    assert env.reward_manager.terms["fall"].weight == 0.0 and env.reward_manager.terms["flight_tuck"].weight == 0.0
+    env.step(torch.zeros(2, 12))
+    assert env.randomizer.stand_pose_fraction == 0.0
+    env.common_step_counter = 3600 * it
+    env.step(torch.zeros(2, 12))
+    assert env.randomizer.stand_pose_fraction == STAND_POSE_FRACTION
+    assert env.reward_manager.terms["fall"].weight == FALL_PENALTY
+    assert env.reward_manager.terms["flight_tuck"].weight == TUCK_WEIGHT
     env.close()
 
 
