@@ -82,6 +82,8 @@ class OmniJumpEnv(gym.Env):
         self.randomizer = DomainRandomizer(
             cfg.randomization, self.backend, self.robot, num_envs, cfg.sim.dt, self.device, self.gen
         )
+        if cfg.curriculum.stand_pose_stages and self.robot.stand_joint_pos is None:
+            raise ValueError(f"curriculum.stand_pose_stages needs the robot's stand_joint_pos; {self.robot.name} has none")
         self.randomizer.apply_startup()
         self.commands = CommandManager(cfg.commands, num_envs, self.step_dt, self.device, self.gen)
         self.commands.scale = command_scale(cfg.curriculum, 0)

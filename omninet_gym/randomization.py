@@ -38,6 +38,12 @@ class DomainRandomizer:
         self.gen = generator
         self.delay_substeps = torch.zeros(num_envs, dtype=torch.long, device=device)
         """Per-env actuation delay in physics substeps, redrawn at every reset."""
+        lo, hi = cfg.stand_pose_scale
+        if not 0.0 <= cfg.stand_pose_start_fraction <= 1.0 or not 0.0 < lo <= hi:
+            raise ValueError("randomization: stand_pose_start_fraction must be in [0, 1] and stand_pose_scale a range "
+                             f"0 < lo <= hi, got {cfg.stand_pose_start_fraction} and {cfg.stand_pose_scale}")
+        if cfg.stand_pose_start_fraction > 0 and robot.stand_joint_pos is None:
+            raise ValueError(f"stand_pose_start_fraction needs the robot's stand_joint_pos; {robot.name} has none")
         self.stand_pose_fraction = cfg.stand_pose_start_fraction
         """Share of resets that start in the stand pose (the config's, or a training stage's)."""
         self.stand_pose_starts = torch.zeros(0, dtype=torch.bool, device=device)

@@ -232,9 +232,18 @@ def test_stand_pose_starts_begin_at_rest_in_the_stand_and_hold_it():
     assert (env.state.base_height[stand] - 0.41).abs().max() < 0.03  # feet on the ground, not dropped
     env.close()
     cfg = make_cfg("jump", "aliengo")
-    cfg.randomization = dataclasses.replace(cfg.randomization, stand_pose_start_fraction=0.5)
+    cfg.randomization = dataclasses.replace(cfg.randomization, stand_pose_start_fraction=0.01)
     with pytest.raises(ValueError, match="stand_joint_pos"):
-        make_env("jump", "aliengo", num_envs=2, cfg=cfg)
+        make_env("jump", "aliengo", num_envs=1, cfg=cfg)
+    cfg = make_cfg("jump", "aliengo")
+    cfg.curriculum = dataclasses.replace(cfg.curriculum, stand_pose_stages=((100, 0.5),))
+    with pytest.raises(ValueError, match="stand_joint_pos"):
+        make_env("jump", "aliengo", num_envs=1, cfg=cfg)
+    for bad in ({"stand_pose_start_fraction": 1.5}, {"stand_pose_scale": (1.1, 0.9)}):
+        cfg = make_cfg("jump", "go2")
+        cfg.randomization = dataclasses.replace(cfg.randomization, **bad)
+        with pytest.raises(ValueError, match="stand_pose"):
+            make_env("jump", "go2", num_envs=1, cfg=cfg)
 
 
 @pytest.mark.parametrize("yaw_range", [0.0, math.pi])
