@@ -1,6 +1,6 @@
 """Training-time schedules that make omnidirectional jumps emerge (``CurriculumCfg``): a command curriculum that
 widens the planar and yaw-rate commands, a take-off assist annealed to zero, later stages' reward weights, a
-later command resampling period and later stand starts.
+later command resampling period, later stand starts and later stand-pose starts.
 
 All are functions of the policy steps per env since training began (``env.common_step_counter``, which a
 resumed run restores from its checkpoint's iteration), so a run can stop and resume anywhere in the schedule.
@@ -90,4 +90,4 @@ def assist_velocity(command: torch.Tensor, base_quat: torch.Tensor) -> tuple[tor
 
 
 __all__ = ["assist_fraction", "assist_velocity", "command_scale", "resampling_time", "reward_weights",
-           "scheduled_terms", "stand_start_probability"]
+           "scheduled_terms", "stand_pose_fraction", "stand_start_probability"]

@@ -325,8 +325,8 @@ class OmniJumpEnv(gym.Env):
         """Start new episodes in ``env_ids``: state, commands, delays, buffers."""
         t = self.cfg.terrain
         spread = t.spawn_spread if t.type == "rough" else 0.0
-        qpos, qvel = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range, self._spawn_lift,
-                                                   spread)
+        qpos, qvel, stand = self.randomizer.initial_state(env_ids, self.default_qpos, self.joint_range,
+                                                          self._spawn_lift, spread)
         self.backend.reset(env_ids, qpos, qvel)
         self.randomizer.resample_episode(env_ids)
         self.commands.start_episodes(env_ids)
@@ -334,14 +334,13 @@ class OmniJumpEnv(gym.Env):
         self.episode_length_buf[env_ids] = 0
         self.spawn_xy[env_ids] = qpos[:, :2]
         self.xy_history.fill(env_ids, qpos[:, :2])
-        self.action[env_ids] = 0.0
-        stand = self.randomizer.stand_pose_starts
-        if self.randomizer.stand_pose_fraction > 0 and bool(stand.any()):
-            # a stand-pose start: the previous action is the one that holds the pose
+        action = torch.zeros(int(env_ids.numel()), 12, device=self.device)
+        if stand is not None:  # a stand-pose start: the previous action is the one that holds the pose
             a = self.cfg.actions
-            hold = (qpos[stand, 7:] - self.default_joint_pos) / a.scale
-            self.action[env_ids[stand]] = hold.clamp(-a.clip, a.clip)
-        self.last_action[env_ids] = self.action[env_ids]
+            hold = ((qpos[:, 7:] - self.default_joint_pos) / a.scale).clamp(-a.clip, a.clip)
+            action = torch.where(stand[:, None], hold, action)
+        self.action[env_ids] = action
+        self.last_action[env_ids] = action
         self._refresh_state(env_ids)
         frame = self._policy_frame()
         self.history.fill(env_ids, frame[env_ids])

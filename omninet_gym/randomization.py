@@ -46,8 +46,8 @@ class DomainRandomizer:
             raise ValueError(f"stand_pose_start_fraction needs the robot's stand_joint_pos; {robot.name} has none")
         self.stand_pose_fraction = cfg.stand_pose_start_fraction
         """Share of resets that start in the stand pose (the config's, or a training stage's)."""
-        self.stand_pose_starts = torch.zeros(0, dtype=torch.bool, device=device)
-        """Which of the last ``initial_state`` call's envs start in the stand pose (``stand_pose_start_fraction``)."""
+        self._stand_pose = None if robot.stand_joint_pos is None else torch.tensor(
+            robot.stand_joint_pos, dtype=torch.float32, device=device)
         self.motor_strength = torch.ones(num_envs, 12, device=device)
         """Per-env, per-joint motor strength: scales the torque at any tracking error and speed (``motors``)."""
         self.friction = torch.ones(num_envs, device=device)
@@ -101,11 +101,12 @@ class DomainRandomizer:
     def initial_state(
         self, env_ids: torch.Tensor, default_qpos: torch.Tensor, joint_range: torch.Tensor,
         lift: Callable[[torch.Tensor], torch.Tensor], xy_spread: float = 0.0,
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Initial (qpos, qvel) of ``env_ids``: the home pose with the configured noise, x, y drawn U(+-r) with r
-        the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), moved up by ``lift(qpos)`` (n,): how
-        far the drawn pose (n, 7 + 12; joints and heading drawn) must move for its lowest foot to touch the ground
-        (``TerrainHeights.spawn_lift``)."""
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        """Initial (qpos, qvel, stand) of ``env_ids``: the home pose with the configured noise, x, y drawn U(+-r)
+        with r the larger of ``init_xy_range`` and ``xy_spread`` (the terrain's), moved up by ``lift(qpos)`` (n,):
+        how far the drawn pose (n, 7 + 12; joints and heading drawn) must move for its lowest foot to touch the
+        ground (``TerrainHeights.spawn_lift``). ``stand`` (n,) bool marks the stand-pose starts (None while
+        ``stand_pose_fraction`` is 0)."""
         c, n = self.cfg, int(env_ids.numel())
         qpos = default_qpos.expand(n, -1).clone()
         spread = max(c.init_xy_range, xy_spread)
@@ -120,32 +121,29 @@ class DomainRandomizer:
             qpos[:, 3] = torch.cos(half)
             qpos[:, 4:6] = 0.0
             qpos[:, 6] = torch.sin(half)
-        stand = torch.zeros(n, dtype=torch.bool, device=self.device)
-        if self.stand_pose_fraction > 0:  # a share starts at rest in the straight-legged stand
+        stand = None
+        if self.stand_pose_fraction > 0:  # a share starts at rest in the straight-legged stand (no host sync)
+            assert self._stand_pose is not None, "refused when the env is built"
             stand = self._u((n,), 0.0, 1.0) < self.stand_pose_fraction
-            qpos[stand, 7:] = self._stand_pose(int(stand.sum()), joint_range)
-        self.stand_pose_starts = stand
+            q = self._stand_pose * self._u((n, 12), *c.stand_pose_scale)
+            q = torch.maximum(torch.minimum(q, joint_range[:, 1]), joint_range[:, 0])
+            qpos[:, 7:] = torch.where(stand[:, None], q, qpos[:, 7:])
         qpos[:, 2] += lift(qpos)
         qvel = torch.zeros(n, 18, device=self.device)
         if c.init_base_velocity > 0:
             qvel[:, :6] = self._u((n, 6), -c.init_base_velocity, c.init_base_velocity)
-            qvel[stand] = 0.0
+            if stand is not None:
+                qvel = torch.where(stand[:, None], 0.0, qvel)
         if c.landing_start_fraction > 0:  # a share starts as a jump's landing: raised, falling, moving, turning
-            land = (self._u((n,), 0.0, 1.0) < c.landing_start_fraction) & ~stand
+            land = self._u((n,), 0.0, 1.0) < c.landing_start_fraction
+            if stand is not None:
+                land &= ~stand
             k = int(land.sum())
             qpos[land, 2] += self._u((k,), *c.landing_raise)
             qvel[land, 0:2] = self._u((k, 2), -c.landing_planar_speed, c.landing_planar_speed)
             qvel[land, 2] = -self._u((k,), *c.landing_fall_speed)
             qvel[land, 5] = self._u((k,), -c.landing_yaw_rate, c.landing_yaw_rate)
-        return qpos, qvel
-
-    def _stand_pose(self, k: int, joint_range: torch.Tensor) -> torch.Tensor:
-        """(k, 12) joint angles of stand-pose starts: ``RobotSpec.stand_joint_pos`` x U(``stand_pose_scale``)."""
-        if self.robot.stand_joint_pos is None:
-            raise ValueError(f"stand_pose_start_fraction needs the robot's stand_joint_pos; {self.robot.name} has none")
-        pose = torch.tensor(self.robot.stand_joint_pos, dtype=torch.float32, device=self.device)
-        q = pose * self._u((k, 12), *self.cfg.stand_pose_scale)
-        return torch.maximum(torch.minimum(q, joint_range[:, 1]), joint_range[:, 0])
+        return qpos, qvel, stand
 
     def push_velocity(self, n: int) -> torch.Tensor:
         """Planar push velocities (n, 2)."""
