@@ -48,15 +48,21 @@ class CommandManager:
     def _uniform(self, n: int, lo: float, hi: float) -> torch.Tensor:
         return lo + (hi - lo) * torch.rand(n, device=self.device, generator=self.gen)
 
-    def start_episodes(self, env_ids: torch.Tensor) -> None:
+    def start_episodes(self, env_ids: torch.Tensor, at_rest: torch.Tensor | None = None) -> None:
         """Commands of episodes that begin: drawn, or with ``stand_start_probability`` a stand start (a stand
-        command for a ``stand_start_s`` draw, then a jump command)."""
+        command for a ``stand_start_s`` draw, then a jump command). ``at_rest`` (bool, one per id, or None: none):
+        the episodes that begin at rest in the stand, the only candidates with ``stand_starts_at_rest_only``."""
         self.resample(env_ids)
         self.stand_until[env_ids] = 0
         p = self.stand_start_probability
-        if p <= 0 or env_ids.numel() == 0:
+        only_at_rest = self.cfg.stand_starts_at_rest_only
+        if p <= 0 or env_ids.numel() == 0 or (only_at_rest and at_rest is None):
             return
-        ids = env_ids[self._uniform(int(env_ids.numel()), 0, 1) < p]
+        drawn = self._uniform(int(env_ids.numel()), 0, 1) < p
+        if only_at_rest:
+            assert at_rest is not None and at_rest.shape == drawn.shape
+            drawn &= at_rest
+        ids = env_ids[drawn]
         if ids.numel() == 0:
             return
         self._stand_starts_drawn = True

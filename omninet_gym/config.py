@@ -90,6 +90,9 @@ class CommandsCfg:
     jump command: jumps from a standing start, as a user's robot begins (the ``omni`` chain's optional stage 6)."""
     stand_start_s: tuple[float, float] = (0.4, 2.0)
     """Range [s] of the stand before the first jump command of a stand start."""
+    stand_starts_at_rest_only: bool = False
+    """Draw stand starts only among the episodes that begin at rest in the stand (the stand-pose starts of
+    ``DomainRandCfg.stand_pose_start_fraction``), so that a stand command after a spawn still always means a stand."""
     clip_out_of_range: bool = True
     """``set_commands`` clips values outside the ranges (one warning) instead of raising."""
 

@@ -329,7 +329,7 @@ class OmniJumpEnv(gym.Env):
                                                           self._spawn_lift, spread)
         self.backend.reset(env_ids, qpos, qvel)
         self.randomizer.resample_episode(env_ids)
-        self.commands.start_episodes(env_ids)
+        self.commands.start_episodes(env_ids, stand)
         self.jump.reset(env_ids)
         self.episode_length_buf[env_ids] = 0
         self.spawn_xy[env_ids] = qpos[:, :2]

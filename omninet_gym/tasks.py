@@ -337,7 +337,10 @@ def with_commands(cfg: EnvCfg, stage: str) -> EnvCfg:
         c.lin_vel_x, c.lin_vel_y, c.yaw_rate = (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
     elif stage == "omni":
         resampling = cfg.commands.resampling_time_s
-        cfg.commands = dataclasses.replace(OMNI_COMMANDS, resampling_time_s=resampling)
+        from omninet_robots import get_robot
+
+        cfg.commands = dataclasses.replace(OMNI_COMMANDS, resampling_time_s=resampling,
+                                           stand_starts_at_rest_only=get_robot(cfg.robot).omni_schedule.stand_starts_at_rest)
         cfg.curriculum = omni_curriculum(cfg.robot)
     return cfg
 

@@ -89,6 +89,9 @@ class OmniSchedule:
     stand_poses: int | None = None
     """Stage 10 (option, off on every robot): from this iteration on, ``omninet_gym.tasks.STAND_POSE_FRACTION`` of
     the resets start at rest in the robot's stand (``DomainRandCfg.stand_pose_start_fraction``)."""
+    stand_starts_at_rest: bool = False
+    """Option (off on every robot): stage 6 draws its stand starts only among stage 10's starts at rest in the
+    stand (``CommandsCfg.stand_starts_at_rest_only``), so a stand command after a spawn keeps meaning a stand."""
     total: int = 3150
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
 
@@ -97,6 +100,8 @@ class OmniSchedule:
                              self.stand_starts_end, self.fall_penalty, self.tuck, self.stand_poses) if v is not None]
         if self.stand_starts_end is not None and (self.stand_starts is None or self.stand_starts_end <= self.stand_starts):
             raise ValueError(f"OmniSchedule: stand_starts_end needs stand_starts before it, got {self}")
+        if self.stand_starts_at_rest and (self.stand_starts is None or self.stand_poses is None):
+            raise ValueError(f"OmniSchedule: stand_starts_at_rest needs stand_starts and stand_poses, got {self}")
         stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]
         if not 0 <= self.tracking <= self.progress < self.total or any(v < 0 for v in later) \
                 or stands != sorted(stands):

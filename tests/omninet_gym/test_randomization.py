@@ -292,3 +292,22 @@ def test_spawns_with_joint_noise_start_on_their_feet(terrain):
         _, _, terminated, _, _ = env.step(torch.zeros(128, 12))
         fell |= terminated.bool()
     assert int(fell.sum()) == 0
+
+
+def test_stand_starts_at_rest_only_fall_on_stand_pose_starts():
+    """``stand_starts_at_rest_only``: stand starts are drawn only among the episodes that begin at rest in the
+    stand, so a spawn with a stand command keeps its drawn command; with no stand-pose starts there are none."""
+    cfg = make_cfg("jump", "go2")
+    cfg.randomization = dataclasses.replace(cfg.randomization, stand_pose_start_fraction=0.5)
+    cfg.commands = dataclasses.replace(cfg.commands, stand_start_probability=1.0, stand_starts_at_rest_only=True)
+    env = make_env("jump", "go2", num_envs=200, seed=4, cfg=cfg)
+    env.reset()
+    stand = (env.action != 0).any(dim=1)
+    started = env.commands.stand_until > 0
+    assert torch.equal(started, stand) and 0.35 < stand.float().mean() < 0.65
+    env.close()
+    cfg.randomization = dataclasses.replace(cfg.randomization, stand_pose_start_fraction=0.0)
+    env = make_env("jump", "go2", num_envs=50, seed=4, cfg=cfg)
+    env.reset()
+    assert not (env.commands.stand_until > 0).any()
+    env.close()

@@ -62,6 +62,10 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
     for bad in ({"stand_starts_end": 3400}, {"stand_starts": 3150, "stand_starts_end": 3150}):
         with pytest.raises(ValueError, match="stand_starts_end needs stand_starts"):
             OmniSchedule(**bad)
+    for bad in ({"stand_starts_at_rest": True, "stand_poses": 3400},
+                {"stand_starts_at_rest": True, "stand_starts": 3400}):
+        with pytest.raises(ValueError, match="stand_starts_at_rest needs"):
+            OmniSchedule(**bad)
     with pytest.raises(ValueError, match="OmniSchedule"):  # stage 5 before stage 4 would end the chain at -4
         OmniSchedule(quiet_stand=2900, stepping_stand=2500)
     with pytest.raises(ValueError, match="unknown robot"):
@@ -71,7 +75,7 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
 def test_optional_stages_set_their_terms_and_starts(monkeypatch):
     """``OmniSchedule.fall_penalty`` / ``tuck`` add the ``fall`` / ``flight_tuck`` rewards at their weights from
     their iterations on (the env keeps the terms at weight 0 before then); ``stand_poses`` switches the stand-pose
-    starts on at ``STAND_POSE_FRACTION``."""
+    starts on at ``STAND_POSE_FRACTION``; ``stand_starts_at_rest`` keeps the stand starts to them."""
     import dataclasses
 
     from omninet_robots import ROBOTS, OmniSchedule
@@ -86,6 +90,10 @@ def test_optional_stages_set_their_terms_and_starts(monkeypatch):
     assert cfg.curriculum.reward_stages[-2:] == ((3400 * it, {"fall": FALL_PENALTY}),
                                                  (3500 * it, {"flight_tuck": TUCK_WEIGHT}))
     assert cfg.curriculum.stand_pose_stages == ((3600 * it, STAND_POSE_FRACTION),)
+    assert not cfg.commands.stand_starts_at_rest_only
+    at_rest = dataclasses.replace(schedule, stand_starts_at_rest=True)
+    monkeypatch.setitem(ROBOTS, "go2", dataclasses.replace(ROBOTS["go2"], omni_schedule=at_rest))
+    assert make_cfg("jump", "go2", commands="omni").commands.stand_starts_at_rest_only
     env = make_env("jump", "go2", num_envs=2, cfg=cfg)
     assert env.reward_manager.terms["fall"].weight == 0.0 and env.reward_manager.terms["flight_tuck"].weight == 0.0
     env.step(torch.zeros(2, 12))
