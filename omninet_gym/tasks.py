@@ -300,6 +300,7 @@ def omni_curriculum(robot: str = "go2") -> CurriculumCfg:
             None if at.stepping_stand is None else (at.stepping_stand * it, {"stand_quiet": -2.0}),
             # stage 8 (option): a penalty on falls
             None if at.fall_penalty is None else (at.fall_penalty * it, {"fall": FALL_PENALTY}),
+            None if at.fall_penalty_end is None else (at.fall_penalty_end * it, {"fall": 0.0}),
             # stage 9 (option): a tuck bonus per successful jump
             None if at.tuck is None else (at.tuck * it, {"flight_tuck": TUCK_WEIGHT}),
         ) if stage is not None),

@@ -83,6 +83,9 @@ class OmniSchedule:
     fall_penalty: int | None = None
     """Stage 8 (option, off on every robot): a termination penalty (the ``fall`` reward at
     ``omninet_gym.tasks.FALL_PENALTY``) from this iteration on."""
+    fall_penalty_end: int | None = None
+    """Stage 8 ends (option): the ``fall`` reward back to weight 0 from this iteration on (the penalty made the
+    stand bob; docs/training.md, "Starts at rest in the stand")."""
     tuck: int | None = None
     """Stage 9 (option, off on every robot): the per-jump tuck bonus (the ``flight_tuck`` reward at
     ``omninet_gym.tasks.TUCK_WEIGHT``) from this iteration on."""
@@ -97,9 +100,12 @@ class OmniSchedule:
 
     def __post_init__(self) -> None:
         later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand, self.stand_starts,
-                             self.stand_starts_end, self.fall_penalty, self.tuck, self.stand_poses) if v is not None]
+                             self.stand_starts_end, self.fall_penalty, self.fall_penalty_end, self.tuck, self.stand_poses)
+                 if v is not None]
         if self.stand_starts_end is not None and (self.stand_starts is None or self.stand_starts_end <= self.stand_starts):
             raise ValueError(f"OmniSchedule: stand_starts_end needs stand_starts before it, got {self}")
+        if self.fall_penalty_end is not None and (self.fall_penalty is None or self.fall_penalty_end <= self.fall_penalty):
+            raise ValueError(f"OmniSchedule: fall_penalty_end needs fall_penalty before it, got {self}")
         if self.stand_starts_at_rest and (self.stand_starts is None or self.stand_poses is None):
             raise ValueError(f"OmniSchedule: stand_starts_at_rest needs stand_starts and stand_poses, got {self}")
         stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]

@@ -62,6 +62,9 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
     for bad in ({"stand_starts_end": 3400}, {"stand_starts": 3150, "stand_starts_end": 3150}):
         with pytest.raises(ValueError, match="stand_starts_end needs stand_starts"):
             OmniSchedule(**bad)
+    for bad in ({"fall_penalty_end": 3400}, {"fall_penalty": 3400, "fall_penalty_end": 3300}):
+        with pytest.raises(ValueError, match="fall_penalty_end needs fall_penalty"):
+            OmniSchedule(**bad)
     for bad in ({"stand_starts_at_rest": True, "stand_poses": 3400},
                 {"stand_starts_at_rest": True, "stand_starts": 3400}):
         with pytest.raises(ValueError, match="stand_starts_at_rest needs"):
@@ -74,7 +77,7 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
 
 def test_optional_stages_set_their_terms_and_starts(monkeypatch):
     """``OmniSchedule.fall_penalty`` / ``tuck`` add the ``fall`` / ``flight_tuck`` rewards at their weights from
-    their iterations on (the env keeps the terms at weight 0 before then); ``stand_poses`` switches the stand-pose
+    their iterations on (``fall_penalty_end``: the fall weight back to 0) (the env keeps the terms at weight 0 before then); ``stand_poses`` switches the stand-pose
     starts on at ``STAND_POSE_FRACTION``; ``stand_starts_at_rest`` keeps the stand starts to them."""
     import dataclasses
 
@@ -84,10 +87,11 @@ def test_optional_stages_set_their_terms_and_starts(monkeypatch):
     from omninet_gym.tasks import FALL_PENALTY, STAND_POSE_FRACTION, STEPS_PER_ITERATION, TUCK_WEIGHT, make_cfg
 
     it = STEPS_PER_ITERATION
-    schedule = OmniSchedule(stand_starts=3150, fall_penalty=3400, tuck=3500, stand_poses=3600, total=3700)
+    schedule = OmniSchedule(stand_starts=3150, fall_penalty=3400, tuck=3500, stand_poses=3600, fall_penalty_end=3650,
+                            total=3700)
     monkeypatch.setitem(ROBOTS, "go2", dataclasses.replace(ROBOTS["go2"], omni_schedule=schedule))
     cfg = make_cfg("jump", "go2", commands="omni")
-    assert cfg.curriculum.reward_stages[-2:] == ((3400 * it, {"fall": FALL_PENALTY}),
+    assert cfg.curriculum.reward_stages[-3:] == ((3400 * it, {"fall": FALL_PENALTY}), (3650 * it, {"fall": 0.0}),
                                                  (3500 * it, {"flight_tuck": TUCK_WEIGHT}))
     assert cfg.curriculum.stand_pose_stages == ((3600 * it, STAND_POSE_FRACTION),)
     assert not cfg.commands.stand_starts_at_rest_only
@@ -103,6 +107,9 @@ def test_optional_stages_set_their_terms_and_starts(monkeypatch):
     assert env.randomizer.stand_pose_fraction == STAND_POSE_FRACTION
     assert env.reward_manager.terms["fall"].weight == FALL_PENALTY
     assert env.reward_manager.terms["flight_tuck"].weight == TUCK_WEIGHT
+    env.common_step_counter = 3650 * it
+    env.step(torch.zeros(2, 12))
+    assert env.reward_manager.terms["fall"].weight == 0.0 and env.reward_manager.terms["flight_tuck"].weight == TUCK_WEIGHT
     env.close()
 
 
