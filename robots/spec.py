@@ -75,25 +75,25 @@ class OmniSchedule:
     """Stage 5: the quiet-stand weight lowered to -2.0 (at -4.0 heavy robots on slippery ground slid and fell
     standing: with their feet held down they could not step to catch themselves; None: never)."""
     stand_starts: int | None = None
-    """Stage 6 (option, off on every robot): 75 % of the episodes begin with a stand of 0.4-2 s and then a jump
-    command (``omninet_gym.tasks.STAND_START_PROBABILITY``), the jump from a standing start that every evaluation
-    trial and every user's robot begins with; measured on the Go2 and left out (docs/training.md, "First jumps from a stand")."""
+    """Stage 6 (option; Go2: 3950, from rest only): 75 % of the episodes begin with a stand of 0.4-2 s and then a
+    jump command (``omninet_gym.tasks.STAND_START_PROBABILITY``), the jump from a standing start that every
+    evaluation trial and every user's robot begins with (docs/training.md, "First jumps from a stand")."""
     stand_starts_end: int | None = None
     """Stage 7 (option, off on every robot): stand starts off again."""
     fall_penalty: int | None = None
-    """Stage 8 (option, off on every robot): a termination penalty (the ``fall`` reward at
+    """Stage 8 (option; Go2: 3600-3799): a termination penalty (the ``fall`` reward at
     ``omninet_gym.tasks.FALL_PENALTY``) from this iteration on."""
     fall_penalty_end: int | None = None
     """Stage 8 ends (option): the ``fall`` reward back to weight 0 from this iteration on (the penalty made the
     stand bob; docs/training.md, "Starts at rest in the stand")."""
     tuck: int | None = None
-    """Stage 9 (option, off on every robot): the per-jump tuck bonus (the ``flight_tuck`` reward at
+    """Stage 9 (option; Go2: 3150): the per-jump tuck bonus (the ``flight_tuck`` reward at
     ``omninet_gym.tasks.TUCK_WEIGHT``) from this iteration on."""
     stand_poses: int | None = None
-    """Stage 10 (option, off on every robot): from this iteration on, ``omninet_gym.tasks.STAND_POSE_FRACTION`` of
+    """Stage 10 (option; Go2: 3400): from this iteration on, ``omninet_gym.tasks.STAND_POSE_FRACTION`` of
     the resets start at rest in the robot's stand (``DomainRandCfg.stand_pose_start_fraction``)."""
     stand_starts_at_rest: bool = False
-    """Option (off on every robot): stage 6 draws its stand starts only among stage 10's starts at rest in the
+    """Option (Go2: on): stage 6 draws its stand starts only among stage 10's starts at rest in the
     stand (``CommandsCfg.stand_starts_at_rest_only``), so a stand command after a spawn keeps meaning a stand."""
     total: int = 3150
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""

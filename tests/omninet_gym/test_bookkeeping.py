@@ -207,7 +207,7 @@ def test_training_schedules_follow_the_step_counter():
     env = make_env("jump", "go2", num_envs=2, commands="omni", rewards="flight_authors")
     lin = env.reward_manager.terms["lin_vel_tracking"]
     assert lin.weight == 1.0
-    (stage2, _), (stage3, _), (stage4, _), (stage5, _) = c.reward_stages
+    (stage2, _), (stage3, _), (stage4, _), (stage5, _) = c.reward_stages[:4]  # the Go2's optional stages follow
     yaw = env.reward_manager.terms["yaw_progress"]  # a later stage's term, kept at weight 0 until its stage
     assert yaw.weight == 0.0
     env.set_training_step(stage2 - 2)  # the next step counts as stage2 - 1
@@ -230,7 +230,9 @@ def test_training_schedules_follow_the_step_counter():
     assert env.reward_manager.terms["stand_quiet"].weight == -4.0
     env.step(torch.zeros(2, 12))
     assert env.reward_manager.terms["stand_quiet"].weight == -2.0 and yaw.weight == 2.0
-    assert c.stand_start_stages == () and env.commands.stand_start_probability == 0.0  # the optional stage 6: off
+    # the Go2's optional stage 6 begins later (its omni_schedule); before then no stand starts
+    assert [p for _, p in c.stand_start_stages] == [0.75] and c.stand_start_stages[0][0] > stage5
+    assert env.commands.stand_start_probability == 0.0
     # the optional stand-start stages (OmniSchedule.stand_starts / stand_starts_end) from their steps on
     cfg = make_cfg("jump", "go2", commands="omni")
     cfg.curriculum = dataclasses.replace(c, stand_start_stages=((200, 0.75), (300, 0.0)))
@@ -286,6 +288,7 @@ def test_stand_starts_stand_then_jump():
     held for its stand_start_s draw, then gets a jump command (never another stand); a set command cancels it."""
     cfg = make_cfg("jump", "go2", commands="omni")
     cfg.commands.stand_start_probability, cfg.commands.stand_start_s = 1.0, (0.1, 0.3)
+    cfg.commands.stand_starts_at_rest_only = False  # the Go2 chain's (stand starts among the starts at rest): off here
     cfg.commands.stand_probability = 0.9  # the jump after a stand start is not drawn from these
     env = make_env("jump", "go2", num_envs=64, cfg=cfg, seed=0)
     env.reset(seed=3)

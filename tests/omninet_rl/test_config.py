@@ -16,7 +16,7 @@ def test_presets():
     assert paper.algorithm.estimator_beta == 0.5 and paper.num_steps_per_env == 24
     assert make_train_cfg("cpu", num_envs=64, seed=None).num_envs == 64  # None keeps the preset value
     omni, trot = make_train_cfg("omni"), make_train_cfg("trot")
-    assert omni.chain_total and omni.max_iterations == 3150 and omni.algorithm.entropy_coef_stages
+    assert omni.chain_total and omni.max_iterations == 4101 and omni.algorithm.entropy_coef_stages
     assert (trot.task, trot.num_envs, trot.critic_warmup_iterations) == ("trot", 512, 20)
     with pytest.raises(ValueError, match="use --task trot"):
         make_train_cfg("trot", task="jump")
@@ -40,7 +40,7 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         assert cfg.max_iterations == at.total and cfg.algorithm.entropy_coef_stages == entropy
         stages = make_cfg("jump", name, commands="omni").curriculum.reward_stages
         starts = [i for i in (at.tracking, at.progress, at.quiet_stand, at.stepping_stand, at.fall_penalty,
-                              at.tuck) if i is not None]
+                              at.fall_penalty_end, at.tuck) if i is not None]
         assert [step for step, _ in stages] == [i * STEPS_PER_ITERATION for i in starts]
         starts = make_cfg("jump", name, commands="omni").curriculum.stand_start_stages
         expected = [] if at.stand_starts is None else [(at.stand_starts * STEPS_PER_ITERATION, STAND_START_PROBABILITY)]
@@ -51,9 +51,11 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
     # a stage the robot does not take stays off on a fine-tune past the chain's end too
     assert ROBOTS["aliengo"].omni_schedule.quiet_stand is None
     assert ROBOTS["aliengo"].omni_schedule.stepping_stand is None
-    assert ROBOTS["go2"].omni_schedule.stand_starts is None  # measured and left out (docs/training.md)
     assert make_train_cfg("omni", robot="aliengo").algorithm.entropy_coef_stages == []
-    assert ROBOTS["go2"].omni_schedule == OmniSchedule()  # the Go2 chain as trained (docs/training.md)
+    assert ROBOTS["go2"].omni_schedule == OmniSchedule(  # the Go2 chain as trained (docs/training.md)
+        tuck=3150, stand_poses=3400, fall_penalty=3600, fall_penalty_end=3800, stand_starts=3950,
+        stand_starts_at_rest=True, total=4101)
+    assert ROBOTS["aliengo"].omni_schedule.stand_starts is None and ROBOTS["aliengo"].omni_schedule.tuck is None
     with pytest.raises(ValueError, match="OmniSchedule"):
         OmniSchedule(tracking=1600, progress=1500)
     OmniSchedule(stand_starts=3150, stand_starts_end=3400, total=3500)  # the optional stages 6 and 7: accepted
