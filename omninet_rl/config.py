@@ -53,6 +53,13 @@ class NetworkCfg:
     """Separate running normalisation of the 920-D history before the estimator."""
 
 
+def check_refit(start: int | None, end: int | None, lr: float) -> None:
+    """Refuse an estimator refit that cannot run: a negative start, an end not after the start, a rate <= 0."""
+    if (start is not None and start < 0) or (end is not None and (start is None or end <= start)) or not lr > 0:
+        raise ValueError(f"estimator_refit_from must be None or >= 0, estimator_refit_to None or after it and "
+                         f"estimator_refit_lr > 0, got {start}, {end} and {lr}")
+
+
 @dataclass
 class AlgorithmCfg:
     """PPO hyper-parameters (docs/sources.md §S7, the authors' legged_gym values) plus the estimator weight β."""
@@ -95,6 +102,14 @@ class AlgorithmCfg:
     rollout_mixed_precision: bool = False
     """bf16 autocast for the rollout's policy and value inference too (actions, values and log-probs stored in
     fp32); the update then compares log-probs computed at the same precision."""
+    estimator_refit_from: int | None = None
+    """From this learning iteration on only the estimator learns (L_reg alone, its own Adam at
+    ``estimator_refit_lr``), the policy and critic frozen: an estimator refit at the end of a chain (None: never)."""
+    estimator_refit_to: int | None = None
+    """First learning iteration after the refit, PPO again (the policy adapts to the refitted estimates; None: the
+    refit lasts to the end)."""
+    estimator_refit_lr: float = 1.0e-3
+    """Fixed Adam learning rate of the estimator refit."""
     fused_optimizer: bool = True
     """Adam's fused kernel (``torch.optim.Adam(fused=True)``): the same update rule in one pass over the parameters
     instead of a loop of small ops (docs/benchmarks.md: about 4x faster optimizer steps on the CPU)."""
@@ -176,6 +191,8 @@ class TrainCfg:
             raise ValueError(f"max_iterations must be >= 0, got {self.max_iterations}")
         if not 0.0 <= self.algorithm.estimator_beta <= 1.0:
             raise ValueError(f"estimator_beta must be in [0, 1], got {self.algorithm.estimator_beta}")
+        alg = self.algorithm
+        check_refit(alg.estimator_refit_from, alg.estimator_refit_to, alg.estimator_refit_lr)
         batch = self.num_envs * self.num_steps_per_env
         if batch < self.algorithm.num_mini_batches:
             raise ValueError(f"num_envs*num_steps_per_env = {batch} is smaller than num_mini_batches")
@@ -265,6 +282,7 @@ def _omni(robot: str) -> TrainCfg:
     cfg.chain_total = True
     # a smaller entropy bonus with stage 3 (Go2: from 1500): at 0.01 the action std had grown from 0.3 to 1.0
     cfg.algorithm.entropy_coef_stages = [] if at.low_entropy is None else [(at.low_entropy, 0.0025)]
+    cfg.algorithm.estimator_refit_from, cfg.algorithm.estimator_refit_to = at.estimator_refit, at.estimator_refit_end
     cfg.save_interval = 25
     cfg.init_policy = "shipped"
     cfg.critic_warmup_iterations = 20

@@ -95,17 +95,25 @@ class OmniSchedule:
     stand_starts_at_rest: bool = False
     """Option (Go2: on): stage 6 draws its stand starts only among stage 10's starts at rest in the
     stand (``CommandsCfg.stand_starts_at_rest_only``), so a stand command after a spawn keeps meaning a stand."""
+    estimator_refit: int | None = None
+    """Option (off on every robot): from this iteration on only the height estimator learns, the policy frozen
+    (``AlgorithmCfg.estimator_refit_from``)."""
+    estimator_refit_end: int | None = None
+    """The refit ends: PPO again from this iteration on (``AlgorithmCfg.estimator_refit_to``)."""
     total: int = 3150
     """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
 
     def __post_init__(self) -> None:
         later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand, self.stand_starts,
-                             self.stand_starts_end, self.fall_penalty, self.fall_penalty_end, self.tuck, self.stand_poses)
-                 if v is not None]
+                             self.stand_starts_end, self.fall_penalty, self.fall_penalty_end, self.tuck, self.stand_poses,
+                             self.estimator_refit, self.estimator_refit_end) if v is not None]
         if self.stand_starts_end is not None and (self.stand_starts is None or self.stand_starts_end <= self.stand_starts):
             raise ValueError(f"OmniSchedule: stand_starts_end needs stand_starts before it, got {self}")
         if self.fall_penalty_end is not None and (self.fall_penalty is None or self.fall_penalty_end <= self.fall_penalty):
             raise ValueError(f"OmniSchedule: fall_penalty_end needs fall_penalty before it, got {self}")
+        if self.estimator_refit_end is not None and (self.estimator_refit is None
+                                                     or self.estimator_refit_end <= self.estimator_refit):
+            raise ValueError(f"OmniSchedule: estimator_refit_end needs estimator_refit before it, got {self}")
         if self.stand_starts_at_rest and (self.stand_starts is None or self.stand_poses is None):
             raise ValueError(f"OmniSchedule: stand_starts_at_rest needs stand_starts and stand_poses, got {self}")
         stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]

@@ -38,6 +38,8 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
         cfg = make_train_cfg("omni", robot=name)
         entropy = [] if at.low_entropy is None else [(at.low_entropy, 0.0025)]
         assert cfg.max_iterations == at.total and cfg.algorithm.entropy_coef_stages == entropy
+        assert (cfg.algorithm.estimator_refit_from, cfg.algorithm.estimator_refit_to) == (at.estimator_refit,
+                                                                                        at.estimator_refit_end)
         stages = make_cfg("jump", name, commands="omni").curriculum.reward_stages
         starts = [i for i in (at.tracking, at.progress, at.quiet_stand, at.stepping_stand, at.fall_penalty,
                               at.fall_penalty_end, at.tuck) if i is not None]
@@ -66,6 +68,9 @@ def test_omni_chain_takes_its_stage_iterations_from_the_robot_spec():
             OmniSchedule(**bad)
     for bad in ({"fall_penalty_end": 3400}, {"fall_penalty": 3400, "fall_penalty_end": 3300}):
         with pytest.raises(ValueError, match="fall_penalty_end needs fall_penalty"):
+            OmniSchedule(**bad)
+    for bad in ({"estimator_refit_end": 4200}, {"estimator_refit": 4200, "estimator_refit_end": 4200}):
+        with pytest.raises(ValueError, match="estimator_refit_end needs estimator_refit"):
             OmniSchedule(**bad)
     for bad in ({"stand_starts_at_rest": True, "stand_poses": 3400},
                 {"stand_starts_at_rest": True, "stand_starts": 3400}):
