@@ -107,13 +107,10 @@ class OmniSchedule:
         later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand, self.stand_starts,
                              self.stand_starts_end, self.fall_penalty, self.fall_penalty_end, self.tuck, self.stand_poses,
                              self.estimator_refit, self.estimator_refit_end) if v is not None]
-        if self.stand_starts_end is not None and (self.stand_starts is None or self.stand_starts_end <= self.stand_starts):
-            raise ValueError(f"OmniSchedule: stand_starts_end needs stand_starts before it, got {self}")
-        if self.fall_penalty_end is not None and (self.fall_penalty is None or self.fall_penalty_end <= self.fall_penalty):
-            raise ValueError(f"OmniSchedule: fall_penalty_end needs fall_penalty before it, got {self}")
-        if self.estimator_refit_end is not None and (self.estimator_refit is None
-                                                     or self.estimator_refit_end <= self.estimator_refit):
-            raise ValueError(f"OmniSchedule: estimator_refit_end needs estimator_refit before it, got {self}")
+        for name in ("stand_starts", "fall_penalty", "estimator_refit"):  # an option's end needs its start before it
+            start, end = getattr(self, name), getattr(self, f"{name}_end")
+            if end is not None and (start is None or end <= start):
+                raise ValueError(f"OmniSchedule: {name}_end needs {name} before it, got {self}")
         if self.stand_starts_at_rest and (self.stand_starts is None or self.stand_poses is None):
             raise ValueError(f"OmniSchedule: stand_starts_at_rest needs stand_starts and stand_poses, got {self}")
         stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]

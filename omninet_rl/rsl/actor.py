@@ -102,6 +102,10 @@ class EstimatorActorModel(MLPModel):
 
     def update_normalization(self, obs: TensorDict) -> None:
         super().update_normalization(obs)
+        self.update_history_normalization(obs)
+
+    def update_history_normalization(self, obs: TensorDict) -> None:
+        """Update the estimator's input normaliser alone (the estimator refit leaves the policy's as it is)."""
         if self.history_normalization:
             self.history_normalizer.update(self.history(obs))  # type: ignore[operator]
 

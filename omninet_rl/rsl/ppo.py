@@ -237,8 +237,7 @@ class EstimatorPPO(PPO):
             stats = {"estimator": reg_loss, **{f"estimator_{k}": v for k, v in terms.items()}}
             for key, value in zip(stats, torch.stack([v.detach().float() for v in stats.values()]).tolist()):
                 sums[key] = sums.get(key, 0.0) + value
-        if self.actor.history_normalization:  # the estimator's input normaliser follows; the policy's stays
-            self.actor.history_normalizer.update(self.actor.history(self.storage.observations.flatten(0, 1)))  # type: ignore[operator]
+        self.actor.update_history_normalization(self.storage.observations.flatten(0, 1))  # the policy's stays
         self.iteration += 1
         self.storage.clear()
         num_updates = self.num_learning_epochs * self.num_mini_batches
