@@ -1,8 +1,10 @@
 """The physical jump envelope: highest apex, longest forward / sideways jump and largest turn per jump reachable by
 open-loop joint-target profiles, under a chosen motor model.
 
-    python bench/jump_envelope.py --mode vertical|forward|lateral|yaw [--motor dcmotor|ideal] [--num-envs 1024]
-                                  [--rounds 6] [--robot go2] [--json]
+    python bench/jump_envelope.py --mode vertical|forward|lateral|yaw|all [--motor unitree dcmotor ideal]
+                                  [--num-envs 1024] [--rounds 6] [--robot go2] [--json]
+
+Several modes and motors in one call print one table (a row per mode, a column per motor), each search on its own.
 
 Runs in the package's own env (kp 40 / kd 1.2, targets clipped to the joint limits, the motor model's torque
 limits), without randomisation. A profile is: stand 0.5 s, ramp to a crouch pose over T_c steps, hold a push pose
@@ -26,6 +28,7 @@ import json
 import time
 
 import torch
+from omninet_robots import MOTORS
 
 from omninet_gym import make_cfg, make_env
 from omninet_gym.env import single_threaded
@@ -145,7 +148,7 @@ def _per_type(x: torch.Tensor) -> dict[str, float]:
 
 
 def search(robot: str, mode: str, num_envs: int, rounds: int, elite_frac: float, max_tilt: float, seed: int,
-           motor: str = "dcmotor") -> dict:
+           motor: str | None = None) -> dict:
     cfg = make_cfg("jump", robot, play=True)
     cfg.motor = motor
     env = make_env("jump", robot, num_envs=num_envs, cfg=cfg, seed=seed)
@@ -202,7 +205,7 @@ def search(robot: str, mode: str, num_envs: int, rounds: int, elite_frac: float,
     env.close()
     return {
         "robot": robot,
-        "motor": motor,
+        "motor": env.motor,
         "mode": mode,
         "num_envs": num_envs,
         "rounds": rounds,
@@ -218,8 +221,8 @@ def search(robot: str, mode: str, num_envs: int, rounds: int, elite_frac: float,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--mode", choices=MODES, default="vertical")
-    ap.add_argument("--motor", choices=["dcmotor", "ideal"], default="dcmotor")
+    ap.add_argument("--mode", nargs="+", choices=(*MODES, "all"), default=["vertical"])
+    ap.add_argument("--motor", nargs="+", choices=MOTORS, default=None, help="motor models (default: the robot's)")
     ap.add_argument("--robot", default="go2")
     ap.add_argument("--num-envs", type=int, default=1024)
     ap.add_argument("--rounds", type=int, default=6)
@@ -228,16 +231,36 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
-    r = search(a.robot, a.mode, a.num_envs, a.rounds, a.elite_frac, a.max_tilt, a.seed, a.motor)
-    if a.json:
-        print(json.dumps(r))
-    else:
-        b = r["best"]
-        print(f"{a.robot} {a.motor} {a.mode}: apex {b.get('apex', 0):.3f} m, forward {b.get('distance', 0):.3f} m, "
-              f"lateral {b.get('lateral', 0):.3f} m, turn {b.get('turn_deg', 0):.0f} deg, flight tilt "
-              f"{b.get('tilt', 0):.2f} rad; peak speed {b.get('peak_joint_speed')} rad/s, peak torque "
-              f"{b.get('peak_torque')} N m, share of jump steps on the motor limit {b.get('share_on_limit')}; "
-              f"params {b.get('params')}  ({r['wall_s']:.0f} s)")
+    modes = MODES if "all" in a.mode else tuple(a.mode)
+    motors = a.motor or [None]
+    runs = {(mode, m): search(a.robot, mode, a.num_envs, a.rounds, a.elite_frac, a.max_tilt, a.seed, m)
+            for mode in modes for m in motors}
+    for r in runs.values():
+        print(json.dumps(r) if a.json else _summary(r))
+    if len(runs) > 1:
+        names = [runs[(modes[0], m)]["motor"] for m in motors]
+        print("\n| mode | " + " | ".join(names) + " |\n|---|" + "---|" * len(motors))
+        for mode in modes:
+            cells = [_headline(runs[(mode, m)]) for m in motors]
+            print(f"| {mode} | " + " | ".join(cells) + " |")
+
+
+def _headline(r: dict) -> str:
+    """The mode's score in its unit: apex [m], forward or lateral distance [m], turn [deg]."""
+    b = r["best"]
+    if "params" not in b:
+        return "no feasible jump"
+    return {"vertical": f"{b['apex']:.3f} m apex", "forward": f"{b['distance']:.3f} m",
+            "lateral": f"{abs(b['lateral']):.3f} m", "yaw": f"{abs(b['turn_deg']):.0f} deg"}[r["mode"]]
+
+
+def _summary(r: dict) -> str:
+    b = r["best"]
+    return (f"{r['robot']} {r['motor']} {r['mode']}: apex {b.get('apex', 0):.3f} m, forward "
+            f"{b.get('distance', 0):.3f} m, lateral {b.get('lateral', 0):.3f} m, turn {b.get('turn_deg', 0):.0f} deg, "
+            f"flight tilt {b.get('tilt', 0):.2f} rad; peak speed {b.get('peak_joint_speed')} rad/s, peak torque "
+            f"{b.get('peak_torque')} N m, share of jump steps on the motor limit {b.get('share_on_limit')}; "
+            f"params {b.get('params')}  ({r['wall_s']:.0f} s)")
 
 
 if __name__ == "__main__":

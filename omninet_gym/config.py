@@ -106,11 +106,15 @@ class CurriculumCfg:
     """Drawn v_x, v_y and yaw-rate commands are multiplied by a scale that starts here and grows linearly to 1."""
     command_ramp_steps: int = 0
     """Policy steps per env over which the command scale reaches 1 (0: always 1)."""
+    command_ramp_origin: int = 0
+    """Policy step per env at which the command ramp begins (a recipe stage's start)."""
     takeoff_assist: float = 0.0
     """Fraction of jump lift-offs at which the base's planar velocity and yaw rate are set to the commanded ones,
     so landings with every commanded momentum are experienced before the policy can produce it (take-off assist)."""
     takeoff_assist_steps: int = 0
     """Policy steps per env over which the assisted fraction falls linearly to 0 (the policy must end without it)."""
+    takeoff_assist_origin: int = 0
+    """Policy step per env at which the take-off assist begins (a recipe stage's start)."""
     reward_stages: tuple[tuple[int, dict[str, float]], ...] = ()
     """Later training stages: (policy steps per env, {reward term: weight}); from its step on a stage's weights
     apply on top of the earlier stages' (by step). A term a stage names may be off (weight 0) before it."""
@@ -307,10 +311,15 @@ class EnvCfg:
     terminations: TerminationsCfg = field(default_factory=TerminationsCfg)
     randomization: DomainRandCfg = field(default_factory=DomainRandCfg)
     curriculum: CurriculumCfg = field(default_factory=CurriculumCfg)
+    reward_weights: dict[str, float] = field(default_factory=dict)
+    """Weights on top of ``rewards`` by term name (a recipe stage's): a term ``rewards`` lacks is added with its
+    ``omninet_gym.rewards`` function's default parameters."""
     pose_targets: Any = None
     """``omninet_gym.kinematics.IKTargetsCfg`` of the three joint-angle terms; None: the robot's defaults."""
-    motor: str = "dcmotor"
-    """Motor model (``omninet_robots.MOTORS``): ``dcmotor`` = torque falls linearly with joint speed to zero at the
-    no-load speed (Unitree's published limits); ``ideal`` = full peak torque at any speed. ``omninet_gym.motors``."""
+    motor: str | None = None
+    """Motor model (``omninet_robots.MOTORS``; None: the robot's ``default_motor``, ``unitree`` on the Go2):
+    ``unitree`` = the vendor's torque-speed curve (full torque to a knee speed, then linear to zero); ``dcmotor`` =
+    torque falls linearly with joint speed from the URDF effort to zero at the URDF velocity limit; ``ideal`` = full
+    peak torque at any speed. ``omninet_gym.motors``."""
     backend: str = "cpu"
     """Simulation backend: ``cpu`` (MuJoCo batch on native threads) or ``warp`` (MuJoCo Warp)."""

@@ -22,14 +22,16 @@ def _progress(step: int, steps: int) -> float:
 def command_scale(cfg: CurriculumCfg, step: int) -> float:
     """Factor on drawn v_x, v_y and yaw-rate commands at ``step``: from ``command_scale_start`` up to 1."""
     s0 = cfg.command_scale_start
-    return s0 + (1.0 - s0) * _progress(step, cfg.command_ramp_steps)
+    return s0 + (1.0 - s0) * _progress(step - cfg.command_ramp_origin, cfg.command_ramp_steps)
 
 
 def assist_fraction(cfg: CurriculumCfg, step: int) -> float:
     """Fraction of jump lift-offs assisted at ``step``: ``takeoff_assist`` falling linearly to 0."""
     if cfg.takeoff_assist <= 0 or cfg.takeoff_assist_steps <= 0:
         return 0.0
-    return cfg.takeoff_assist * (1.0 - _progress(step, cfg.takeoff_assist_steps))
+    if step < cfg.takeoff_assist_origin:
+        return 0.0
+    return cfg.takeoff_assist * (1.0 - _progress(step - cfg.takeoff_assist_origin, cfg.takeoff_assist_steps))
 
 
 def reward_weights(cfg: CurriculumCfg, step: int) -> dict[str, float]:

@@ -14,7 +14,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
-from omninet_robots import JOINT_NAMES, check_motor, get_robot
+from omninet_robots import JOINT_NAMES, get_robot
 from tensordict import TensorDict
 
 from .commands import CommandManager
@@ -61,6 +61,8 @@ class OmniJumpEnv(gym.Env):
         # gymnasium convention: no seed -> a random one, recorded so the run can be repeated
         self.seed = int(np.random.SeedSequence().entropy) % 2**31 if seed is None else int(seed)  # type: ignore[arg-type]
         self.robot = get_robot(cfg.robot)
+        self.motor = self.robot.motor(cfg.motor)
+        """The motor model in use (``cfg.motor``, or the robot's default)."""
         self.gen = torch.Generator(device=self.device).manual_seed(self.seed)
         self.step_dt = cfg.sim.dt * cfg.sim.decimation
         self.max_episode_length = round(cfg.terminations.episode_length_s / self.step_dt)
@@ -89,7 +91,8 @@ class OmniJumpEnv(gym.Env):
         self.commands.scale = command_scale(cfg.curriculum, 0)
         self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
         self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device,
-                                            scheduled=scheduled_terms(cfg.curriculum))
+                                            scheduled=scheduled_terms(cfg.curriculum) | set(cfg.reward_weights))
+        self.reward_manager.set_weights(cfg.reward_weights)
         self.termination_manager = TerminationManager(cfg.terminations)
         self._stage_weights: dict[str, float] = {}
         self._has_schedules = cfg.curriculum != CurriculumCfg()
@@ -131,7 +134,7 @@ class OmniJumpEnv(gym.Env):
         c = self.cfg.sim
         if c.decimation < 1 or c.dt <= 0:
             raise ValueError(f"sim.dt must be > 0 and sim.decimation >= 1, got {c.dt}, {c.decimation}")
-        model = mujoco.MjModel.from_xml_path(str(self.robot.scene_path(self.cfg.terrain.type, check_motor(self.cfg.motor))))
+        model = mujoco.MjModel.from_xml_path(str(self.robot.scene_path(self.cfg.terrain.type, self.motor)))
         cones = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
         if c.cone not in cones:
             raise ValueError(f"unknown sim.cone {c.cone!r}; valid: {list(cones)}")

@@ -6,7 +6,7 @@ import dataclasses
 from typing import Any
 
 import gymnasium as gym
-from omninet_robots import ROBOTS, check_motor
+from omninet_robots import ROBOTS, get_robot
 
 from .config import EnvCfg
 from .env import OmniJumpEnv
@@ -34,6 +34,42 @@ def task_id(task: str, robot: str, play: bool = False) -> str:
     raise ValueError(f"no registered id for task={task!r} robot={robot!r} play={play}")
 
 
+def make_env_cfg(
+    task: str,
+    robot: str,
+    play: bool = False,
+    backend: str | None = None,
+    terrain: str | None = None,
+    rewards: str | None = None,
+    estimator_xy: str | None = None,
+    terminations: str | None = None,
+    commands: str | None = None,
+    motor: str | None = None,
+) -> EnvCfg:
+    """The declared config of ``task`` on ``robot`` with the named parts swapped in: ``rewards`` (a
+    ``tasks.REWARD_PRESETS`` name), ``commands`` (a ``tasks.COMMAND_STAGES`` name), ``terminations`` (a key of
+    ``tasks.TERMINATION_SETS``), ``estimator_xy``, ``terrain``, ``backend`` and ``motor`` (``omninet_robots.MOTORS``)."""
+    cfg = make_cfg(task, robot, rewards=rewards, play=play, commands=commands or "full")
+    return override_cfg(cfg, backend=backend, terrain=terrain, estimator_xy=estimator_xy, terminations=terminations,
+                        motor=motor)
+
+
+def override_cfg(cfg: EnvCfg, backend: str | None = None, terrain: str | None = None, estimator_xy: str | None = None,
+                 terminations: str | None = None, motor: str | None = None) -> EnvCfg:
+    """``cfg`` with the parts given (None: kept) replaced; see :func:`make_env_cfg`."""
+    if backend is not None:
+        cfg = dataclasses.replace(cfg, backend=backend)
+    if motor is not None:
+        cfg = dataclasses.replace(cfg, motor=get_robot(cfg.robot).motor(motor))
+    if terrain is not None:
+        cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, type=terrain))
+    if estimator_xy is not None:
+        cfg = dataclasses.replace(cfg, observations=dataclasses.replace(cfg.observations, estimator_xy=estimator_xy))
+    if terminations is not None:
+        cfg = with_terminations(cfg, terminations)
+    return cfg
+
+
 def make_env(
     task: str,
     robot: str,
@@ -57,19 +93,11 @@ def make_env(
     if unknown:
         raise TypeError(f"unknown arguments {sorted(unknown)}; valid: {list(_MAKE_KWARGS)}")
     if cfg is None:
-        cfg = make_cfg(task, robot, rewards=rewards, play=play, commands=commands or "full")
+        cfg = make_env_cfg(task, robot, play=play, rewards=rewards, commands=commands)
     elif rewards is not None or commands is not None:
         raise ValueError("pass either cfg or rewards/commands, not both")
-    if backend is not None:
-        cfg = dataclasses.replace(cfg, backend=backend)
-    if motor is not None:
-        cfg = dataclasses.replace(cfg, motor=check_motor(motor))
-    if terrain is not None:
-        cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, type=terrain))
-    if estimator_xy is not None:
-        cfg = dataclasses.replace(cfg, observations=dataclasses.replace(cfg.observations, estimator_xy=estimator_xy))
-    if terminations is not None:
-        cfg = with_terminations(cfg, terminations)
+    cfg = override_cfg(cfg, backend=backend, terrain=terrain, estimator_xy=estimator_xy, terminations=terminations,
+                       motor=motor)
     return OmniJumpEnv(cfg, num_envs=num_envs, device=device, seed=seed)
 
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from omninet_robots import get_robot
+
 from . import rewards as R
 from .config import CommandsCfg, CurriculumCfg, EnvCfg, RewardTerm, term
 
@@ -280,8 +282,6 @@ STEPS_PER_ITERATION = 24
 def omni_curriculum(robot: str = "go2") -> CurriculumCfg:
     """Schedules of the ``omni`` stage (``omninet_gym.curriculum``) on ``robot``: the reward stages begin at the
     iterations of its spec's ``omni_schedule``."""
-    from omninet_robots import get_robot
-
     at = get_robot(robot).omni_schedule
     it = STEPS_PER_ITERATION
     return CurriculumCfg(
@@ -338,8 +338,6 @@ def with_commands(cfg: EnvCfg, stage: str) -> EnvCfg:
         c.lin_vel_x, c.lin_vel_y, c.yaw_rate = (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
     elif stage == "omni":
         resampling = cfg.commands.resampling_time_s
-        from omninet_robots import get_robot
-
         cfg.commands = dataclasses.replace(OMNI_COMMANDS, resampling_time_s=resampling,
                                            stand_starts_at_rest_only=get_robot(cfg.robot).omni_schedule.stand_starts_at_rest)
         cfg.curriculum = omni_curriculum(cfg.robot)
@@ -357,11 +355,11 @@ as extrapolation (``omninet_rl.evaluate.CommandChecker``) instead."""
 
 
 def make_eval_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False, terminations: str = "paper",
-                  motor: str = "dcmotor", roughness: float | None = None) -> EnvCfg:
+                  motor: str | None = None, roughness: float | None = None) -> EnvCfg:
     """The evaluation / play preset: the play config (long episodes, no command resampling) with wide command
     ranges, and optionally the training randomisation; ``roughness`` [m] overrides the rough terrain's."""
     cfg = make_cfg(task, robot, play=True)
-    cfg.motor = motor
+    cfg.motor = get_robot(robot).motor(motor)
     if randomize:  # the training randomisation, but every trial starts standing
         cfg.randomization = dataclasses.replace(make_cfg(task, robot).randomization, landing_start_fraction=0.0)
     c = cfg.commands

@@ -154,6 +154,9 @@ class TrainCfg:
     """Let rsl-rl check every env step for NaNs."""
     torch_threads: int | None = None
     """``torch.set_num_threads`` for the learner; None keeps torch's default (one per core)."""
+    recipe: str | None = None
+    """The training recipe (``omninet_gym.recipes``) this run follows, by name; None: the preset alone (the trot task,
+    or ``--recipe none``). With a recipe ``max_iterations`` is the recipe's total."""
     env_overrides: dict[str, str] = field(default_factory=dict)
     """Env options this preset trains with (``rewards``, ``terminations``, ``estimator_xy``, ``commands``,
     ``motor``: the ``gym.make`` keywords); a command-line flag wins over them."""

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from omninet_robots import MOTORS
 
 from .controller import ControlLoop, DirectLoop, SwitchCfg
 from .eval_commands import (
@@ -78,8 +79,9 @@ class EvalCfg:
     """Peak-to-peak bump height [m] of the rough terrain (None: the env's, 0.04)."""
     device: str = "cpu"
     """Torch device of the evaluation env (policies run on the CPU; observations and actions are moved)."""
-    motor: str = "dcmotor"
-    """Motor model of the evaluation env (``omninet_robots.MOTORS``); a policy may be scored on another than its own."""
+    motor: str | None = None
+    """Motor model of the evaluation env (``omninet_robots.MOTORS``; None: the robot's default); a policy may be
+    scored on another than its own."""
     terminations: str = "paper"
     """Contact set that ends a trial as a fall: ``paper`` (trunk, hip, thigh, calf) or ``authors`` (no calf)."""
     controller: bool = False
@@ -104,7 +106,7 @@ class EvalCfg:
 
 
 def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False,
-                 terminations: str = "paper", motor: str = "dcmotor", roughness: float | None = None) -> Any:
+                 terminations: str = "paper", motor: str | None = None, roughness: float | None = None) -> Any:
     """The evaluation env preset (``omninet_gym.tasks.make_eval_cfg``)."""
     from omninet_gym.tasks import make_eval_cfg
 
@@ -284,8 +286,9 @@ def add_eval_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--terminations", default="paper", choices=("paper", "authors"),
                    help="contacts that count as a fall: paper (trunk, hip, thigh, calf; default) or authors (no calf)")
     p.add_argument("--device", default="cpu", help="torch device of the env: cpu | cuda | cuda:<i> (default cpu)")
-    p.add_argument("--motor", default="dcmotor", choices=("dcmotor", "ideal"),
-                   help="motor model of the evaluation env: dcmotor (torque-speed limited, default) or ideal")
+    p.add_argument("--motor", default=None, choices=MOTORS,
+                   help="motor model of the evaluation env (default: the robot's own; Go2: unitree, the vendor's "
+                        "torque-speed curve; dcmotor: the pure motor line; ideal: full torque at any speed)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNGs")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default eval/<task>-<robot>_<time>)")
 

@@ -39,6 +39,7 @@ from omninet_gym.tasks import REWARD_PRESETS
 from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint, to_plain
 from omninet_rl.config import LOGGERS, PRESET_TASKS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.estimator import OBS_VARIANTS
+from omninet_rl.recipe_runner import RECIPE_KEY
 
 DEFAULT_LOG_ROOT = Path("logs")
 
@@ -117,6 +118,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/learner.md), "
                    "bf16 update; omni: the omnidirectional jump chain from the shipped jump policy; trot: the trot "
                    "partner (--task trot) (default: cpu on a CPU device, paper on CUDA)")
+    p.add_argument("--recipe", default=None, metavar="NAME",
+                   help="training recipe (omninet_gym.recipes): the stages the run goes through, from nothing to the "
+                        "exported policy. Jump: omni (default; the omnidirectional, height-commanded jump) or paper "
+                        "(Table I, one stage); none: the preset alone. The trot task has no recipe")
     p.add_argument("--rewards", default=None, choices=list(REWARD_PRESETS), metavar="PRESET",
                    help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks; default: paper for "
                         "jump, trot for trot; the shipped jump policies use flight_authors)")
@@ -182,15 +187,17 @@ def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | Non
 
 def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
                  backend: str | None = None, estimator_xy: str | None = None, terminations: str | None = None,
-                 commands: str | None = None, motor: str | None = None, terrain: str | None = None) -> Any:
-    """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``."""
+                 commands: str | None = None, motor: str | None = None, terrain: str | None = None,
+                 cfg: Any = None) -> Any:
+    """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``; ``cfg`` (an ``EnvCfg``, a
+    recipe stage's) replaces the registered config."""
     import gymnasium as gym
 
     import omninet_gym
 
     return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
                     backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands,
-                    motor=motor, terrain=terrain)
+                    motor=motor, terrain=terrain, cfg=cfg)
 
 
 def start_from_policy(runner: Any, cfg: TrainCfg) -> dict:
@@ -292,9 +299,27 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
         for key, value in ppo.items():  # the PPO flags given override the preset's AlgorithmCfg
             if value is not None:
                 setattr(cfg.algorithm, key, value)
+        apply_recipe_choice(cfg, args.recipe, args.max_iterations)
         return cfg.validate()
     except ValueError as e:  # a preset/task pair that does not fit, a bad value
         raise SystemExit(f"error: {e}") from None
+
+
+def apply_recipe_choice(cfg: TrainCfg, name: str | None, max_iterations: int | None) -> None:
+    """Set ``cfg.recipe`` from ``--recipe`` (None: the task's default recipe, unless the preset trains without one;
+    ``none``: no recipe) and, with a recipe, the run length: the recipe's total unless ``--max-iterations``."""
+    from omninet_gym.recipes import DEFAULT_RECIPE, get_recipe
+
+    if name == "none" or (name is None and (cfg.preset in PRESET_TASKS or cfg.task not in DEFAULT_RECIPE)):
+        cfg.recipe = None
+        return
+    if cfg.preset in PRESET_TASKS:
+        raise ValueError(f"--recipe {name} and --preset {cfg.preset} both define the run; choose one")
+    recipe = get_recipe(cfg.task, cfg.robot, name)
+    cfg.recipe = recipe.name
+    if max_iterations is None:
+        cfg.max_iterations, cfg.chain_total = recipe.total, True
+    cfg.save_interval = min(cfg.save_interval, 25)
 
 
 def write_config(path: Path, cfg: TrainCfg, runner: Any, env: Any, resume: Path | None, dist: DistInfo,
@@ -339,12 +364,21 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     seed_everything(cfg.seed)
     factory = env_factory or make_gym_env
     env_kwargs = dict(cfg.env_overrides)  # the preset's env options, then the flags given
-    env_kwargs.update({k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands",
-                                                      "motor", "terrain") if getattr(args, k) is not None})
-    env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed, **env_kwargs)
+    flags = {k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands", "motor",
+                                           "terrain") if getattr(args, k) is not None}
+    env_kwargs.update(flags)
+    plan = None if cfg.recipe is None else plan_recipe(cfg, flags, resume)
+    if plan is None:
+        env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
+                      **env_kwargs)
+    else:
+        env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
+                      cfg=plan.first_env_cfg)
     try:
         run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
         runner = OmniNetRunner(env, cfg, log_dir=run_dir, device=cfg.device)
+        if plan is not None:
+            runner.metadata[RECIPE_KEY] = plan.recipe.to_dict()
         if resume is not None:
             try:
                 runner.load(str(resume), allow_motor_change=args.allow_motor_change)
@@ -357,14 +391,15 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
             left = cfg.max_iterations - runner.current_learning_iteration
             if left <= 0:
                 print(f"[omninet] {resume} is at iteration {runner.current_learning_iteration - 1}, at or past the "
-                      f"end of the {cfg.preset} chain ({cfg.max_iterations} iterations): nothing left to run; pass "
-                      "--max-iterations K to train K more", flush=True)
+                      f"end of the {cfg.recipe or cfg.preset} run ({cfg.max_iterations} iterations): nothing left to "
+                      "run; pass --max-iterations K to train K more", flush=True)
             cfg.max_iterations = max(0, left)
         init = None
         if cfg.init_policy and resume is None:
             init = start_from_policy(runner, cfg)
         warm = None
-        if args.warm_start == "demos" and resume is None:
+        warm_by_recipe = plan is not None and plan.recipe.stages[0].warm_start and init is None
+        if args.warm_start == "demos" and resume is None and not warm_by_recipe:
             from omninet_rl.warmstart import warm_start
 
             warm = warm_start(runner)
@@ -374,26 +409,89 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
                 text = yaml.safe_dump(init, sort_keys=False)
                 atomic_write(run_dir / "init_policy.yaml", lambda f: f.write(text.encode()))
             if warm is not None:  # the cloned policy itself, resumable with --resume <run>/model_warmstart.pt
-                text = yaml.safe_dump(to_plain(warm), sort_keys=False)
-                atomic_write(run_dir / "warm_start.yaml", lambda f: f.write(text.encode()))
-                runner.save(str(run_dir / "model_warmstart.pt"))
+                save_warm_start(run_dir, runner, warm)
             write_config(run_dir / "config.yaml", cfg, runner, env, resume, dist, argv)
             print(
-                f"[omninet] {cfg.task}-{cfg.robot} | preset {cfg.preset} | obs variant {cfg.obs_variant} | "
-                f"{cfg.num_envs} envs x {dist.world_size} rank(s) | device {cfg.device} | "
-                f"iterations {start}..{start + cfg.max_iterations - 1}"
+                f"[omninet] {cfg.task}-{cfg.robot} | "
+                + (f"recipe {cfg.recipe} | " if cfg.recipe else f"preset {cfg.preset} | ")
+                + f"obs variant {cfg.obs_variant} | {cfg.num_envs} envs x {dist.world_size} rank(s) | device "
+                f"{cfg.device} | iterations {start}..{start + cfg.max_iterations - 1}"
                 + (f" | resumed from {resume}" if resume else "")
                 + f"\n[omninet] logging to {run_dir}",
                 flush=True,
             )
-        runner.learn(cfg.max_iterations, init_at_random_ep_len=cfg.init_at_random_ep_len)
-        if run_dir is not None and cfg.max_iterations > 0:
+        if plan is None:
+            runner.learn(cfg.max_iterations, init_at_random_ep_len=cfg.init_at_random_ep_len)
             last = runner.current_learning_iteration
+        else:
+            from omninet_rl.recipe_runner import run_recipe
+
+            def build_env(env_cfg: Any, stage: int) -> Any:
+                return factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device,
+                               seed=cfg.seed + 1000 * stage, cfg=env_cfg)
+
+            def recipe_warm_start(r: Any) -> None:
+                from omninet_rl.warmstart import warm_start
+
+                summary = warm_start(r)
+                if run_dir is not None:
+                    save_warm_start(run_dir, r, summary)
+
+            segments = run_recipe(runner, plan.recipe, plan.base, build_env, start + cfg.max_iterations,
+                                  env_cfg=plan.first_env_cfg, warm_start=recipe_warm_start if warm_by_recipe else None,
+                                  init_at_random_ep_len=cfg.init_at_random_ep_len)
+            env = runner.env
+            last = runner.current_learning_iteration - 1
+            if run_dir is not None and segments:
+                text = yaml.safe_dump({"recipe": plan.recipe.name, "segments": segments}, sort_keys=False)
+                atomic_write(run_dir / "stages.yaml", lambda f: f.write(text.encode()))
+        if run_dir is not None and cfg.max_iterations > 0:
             print(f"[omninet] saved {run_dir / f'model_{last}.pt'}; exported to {run_dir / 'exported'} "
                   "(policy.onnx, policy.pt, policy.json)", flush=True)
     finally:
         env.close()
     return run_dir
+
+
+@dataclasses.dataclass(frozen=True)
+class RecipePlan:
+    """A recipe resolved for one invocation: the recipe (the checkpoint's own on a resume), its starting env config
+    and the env config of the first iteration this invocation runs."""
+
+    recipe: Any
+    base: Any
+    first_env_cfg: Any
+
+
+def plan_recipe(cfg: TrainCfg, flags: dict[str, Any], resume: Path | None) -> RecipePlan:
+    """The recipe this run follows: on a resume the one stored in the checkpoint (its whole state), else the declared
+    ``cfg.recipe``; the env flags given override the recipe's starting options."""
+    from omninet_gym.recipe import Recipe, env_cfg_at
+    from omninet_gym.recipes import get_recipe
+    from omninet_gym.registry import make_env_cfg
+
+    recipe = get_recipe(cfg.task, cfg.robot, cfg.recipe)
+    start = 0
+    if resume is not None:
+        from omninet_rl.checkpoints import CHECKPOINT_KEY, read_checkpoint
+
+        loaded = read_checkpoint(resume)
+        stored = loaded.get(CHECKPOINT_KEY, {}).get(RECIPE_KEY)
+        if stored is not None:
+            recipe = Recipe.from_dict(stored)
+            if recipe != get_recipe(cfg.task, cfg.robot, recipe.name):
+                print(f"[omninet] {resume} carries its own version of recipe {recipe.name!r}, which differs from "
+                      "the declared one: continuing the checkpoint's", flush=True)
+        start = int(loaded["iter"]) + 1
+    base = make_env_cfg(cfg.task, cfg.robot, **{**recipe.env_options, **flags})
+    return RecipePlan(recipe, base, env_cfg_at(recipe, base, start, cfg.num_steps_per_env))
+
+
+def save_warm_start(run_dir: Path, runner: Any, summary: dict) -> None:
+    """The warm start's summary and the cloned policy itself (resumable with ``--resume <run>/model_warmstart.pt``)."""
+    text = yaml.safe_dump(to_plain(summary), sort_keys=False)
+    atomic_write(run_dir / "warm_start.yaml", lambda f: f.write(text.encode()))
+    runner.save(str(run_dir / "model_warmstart.pt"))
 
 
 def cli() -> int:

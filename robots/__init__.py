@@ -2,7 +2,7 @@
 
 from .aliengo import ALIENGO
 from .go2 import GO2
-from .spec import DEFAULT_MOTOR, FOOT_NAMES, JOINT_NAMES, LEGS, MOTORS, SDK_ORDER, OmniSchedule, RobotSpec, check_motor
+from .spec import FOOT_NAMES, JOINT_NAMES, LEGS, MOTORS, SDK_ORDER, OmniSchedule, RobotSpec, check_motor
 
 ROBOTS: dict[str, RobotSpec] = {"go2": GO2, "aliengo": ALIENGO}
 """All robots by name."""
@@ -16,5 +16,5 @@ def get_robot(name: str) -> RobotSpec:
         raise ValueError(f"unknown robot {name!r}; valid robots: {sorted(ROBOTS)}") from None
 
 
-__all__ = ["ALIENGO", "DEFAULT_MOTOR", "FOOT_NAMES", "GO2", "JOINT_NAMES", "LEGS", "MOTORS", "ROBOTS", "SDK_ORDER",
+__all__ = ["ALIENGO", "FOOT_NAMES", "GO2", "JOINT_NAMES", "LEGS", "MOTORS", "ROBOTS", "SDK_ORDER",
            "OmniSchedule", "RobotSpec", "check_motor", "get_robot"]

@@ -11,10 +11,12 @@ Modelling choices (see ``docs/robots.md``):
   ``conaffinity=1``: robot-floor pairs collide, robot-robot pairs never do (no self-collision);
 * the foot is its own welded body (no joint) below the calf, so a contact sensor on the calf body sees the
   shank and never the foot;
-* two motor models, one robot file each (``MOTORS`` in ``robots/spec.py``; docs/robots.md): ``dcmotor``
-  (``<robot>.xml``): MuJoCo's ``<dcmotor>``, PD in torque space, torque falling linearly with joint speed to zero at
-  the URDF velocity limit, rotor armature where published; ``ideal`` (``<robot>_ideal.xml``): ``position``
-  actuators clipped at the URDF effort at any speed. Both act inside every physics substep;
+* up to three motor models, one robot file each (``RobotSpec.motors``; the robot's ``default_motor`` is
+  ``<robot>.xml``, the others ``<robot>_<motor>.xml``; docs/robots.md): ``unitree``: MuJoCo's ``<dcmotor>``, PD in
+  torque space, the vendor's torque-speed curve (flat at the peak torque Y1 to the knee speed X1, linear to zero at
+  X2: a voltage line through (X1, Y1) and (X2, 0), force range capped at Y1), rotor armature; ``dcmotor``: the same
+  actuator as the pure line from the URDF effort at rest to zero at the URDF velocity limit; ``ideal``:
+  ``position`` actuators clipped at the URDF effort at any speed. All act inside every physics substep;
 * joint and actuator order FL, FR, RL, RR x (hip, thigh, calf), the order the policy uses.
 """
 
@@ -93,6 +95,31 @@ PITCH90 = (0.7071068, 0.0, 0.7071068, 0.0)  # box long axis along z (thigh/shank
 
 
 @dataclasses.dataclass(frozen=True)
+class MotorCurve:
+    """A vendor torque-speed curve: peak torque ``y1`` [N m] (torque and speed the same way) up to the knee speed
+    ``x1`` [rad/s], then linear to zero at the no-load speed ``x2``; ``y2`` is the vendor's braking peak (torque
+    against the motion), kept for the record: MuJoCo's symmetric force range caps braking at ``y1``."""
+
+    x1: float
+    x2: float
+    y1: float
+    y2: float
+
+    def geared(self, ratio: float) -> MotorCurve:
+        """The curve behind a further reduction ``ratio``: torques x ratio, speeds / ratio."""
+        return MotorCurve(self.x1 / ratio, self.x2 / ratio, self.y1 * ratio, self.y2 * ratio)
+
+    @property
+    def stall(self) -> float:
+        """Stall-torque intercept of the line through (x1, y1) and (x2, 0)."""
+        return self.y1 * self.x2 / (self.x2 - self.x1)
+
+
+GO2_M8010 = MotorCurve(x1=13.5, x2=30.0, y1=20.2, y2=23.4)
+"""Unitree's model of the Go2's GO-M8010-6 joint motors (docs/sources.md, "Motor curve")."""
+
+
+@dataclasses.dataclass(frozen=True)
 class RobotTables:
     """Everything the generator needs for one robot, FL leg given, the others mirrored."""
 
@@ -126,6 +153,8 @@ class RobotTables:
     """No-load speed [rad/s] of hip, thigh, calf: the URDF joint velocity limits."""
     armature: tuple[float, float, float]
     """Reflected rotor inertia [kg m^2] of hip, thigh, calf (rotor inertia x reduction^2), 0 where unpublished."""
+    curve: tuple[MotorCurve, MotorCurve, MotorCurve] | None = None
+    """The vendor's torque-speed curve of hip, thigh, calf (the ``unitree`` motor model; None: not published)."""
 
 
 def _f(v: float) -> str:
@@ -183,6 +212,8 @@ GO2 = RobotTables(
         1.11842e-4 * 6.33**2,
         1.11842e-4 * (6.33 * 45.43 / 23.7) ** 2,
     ),
+    # the vendor curve is given at the motor; the knee's 45.43 / 23.7 linkage scales it for the calf
+    curve=(GO2_M8010, GO2_M8010, GO2_M8010.geared(45.43 / 23.7)),
 )
 
 ALIENGO = RobotTables(
@@ -223,11 +254,12 @@ def _mirror_pos(p: tuple[float, float, float], leg: str) -> tuple[float, float, 
 
 
 MOTOR_VOLTAGE = 24.0
-"""Supply voltage [V] of ``dcmotor``; any value gives the same line (constant and resistance follow from it)."""
+"""Supply voltage [V] of the ``<dcmotor>`` actuators; any value gives the same line (constant and resistance follow from it)."""
 
 
 def actuator_xml(t: RobotTables, spec: RobotSpec, motor: str, leg: str, j: int) -> str:
-    """One joint's actuator: ``dcmotor`` (torque-speed line) or ``ideal`` (position servo clipped at the effort)."""
+    """One joint's actuator: ``unitree`` (vendor curve), ``dcmotor`` (motor line) or ``ideal`` (position servo
+    clipped at the effort)."""
     part = ("hip", "thigh", "calf")[j]
     rng = {"hip": t.hip_range, "thigh": t.front_thigh_range if leg[0] == "F" else t.rear_thigh_range,
            "calf": t.calf_range}[part]
@@ -235,20 +267,26 @@ def actuator_xml(t: RobotTables, spec: RobotSpec, motor: str, leg: str, j: int) 
     head = f'name="{leg}_{part}" joint="{leg}_{part}_joint" ctrlrange="{_f(rng[0])} {_f(rng[1])}"'
     if motor == "ideal":
         return f'<position class="{t.name}" {head} forcerange="{_f(-e)} {_f(e)}"/>'
-    if motor == "dcmotor":
+    if motor in ("dcmotor", "unitree"):
+        stall, cap = e, e
+        if motor == "unitree":
+            if t.curve is None:
+                raise ValueError(f"{t.name} has no published torque-speed curve: no 'unitree' motor model")
+            c = t.curve[j]
+            stall, cap, w0 = c.stall, c.y1, c.x2
         v = MOTOR_VOLTAGE
-        return (f'<dcmotor {head} input="pos" nominal="{_f(v)} {_f(e)} {_f(w0)}" '
-                f'controller="{_f(spec.kp)} 0 {_f(spec.kd)} 0 0 {_f(v)}" saturation="{_f(e)} 0 0"/>')
+        return (f'<dcmotor {head} input="pos" nominal="{_f(v)} {_f(stall)} {_f(w0)}" '
+                f'controller="{_f(spec.kp)} 0 {_f(spec.kd)} 0 0 {_f(v)}" saturation="{_f(cap)} 0 0"/>')
     raise ValueError(f"unknown motor {motor!r}; valid: {list(MOTORS)}")
 
 
-def robot_xml(t: RobotTables, spec: RobotSpec, motor: str = "dcmotor") -> str:
+def robot_xml(t: RobotTables, spec: RobotSpec, motor: str) -> str:
     """The robot MJCF (no floor): one free base, four 3-DoF legs, sensors and the ``motor`` model's actuators."""
     if motor not in MOTORS:
         raise ValueError(f"unknown motor {motor!r}; valid: {list(MOTORS)}")
     ind = "  "
     # reflected rotor inertia belongs to the motor model: the ideal servo keeps today's armature-free joints
-    arm = [f' armature="{_f(a)}"' if motor == "dcmotor" and a > 0 else "" for a in t.armature]
+    arm = [f' armature="{_f(a)}"' if motor != "ideal" and a > 0 else "" for a in t.armature]
     out: list[str] = []
     w = out.append
     w(f'<mujoco model="{t.name}">')
@@ -350,7 +388,7 @@ def height_pole() -> str:
     return "\n".join(lines) + "\n"
 
 
-def scene_xml(t: RobotTables, rough: bool, motor: str = "dcmotor") -> str:
+def scene_xml(t: RobotTables, spec: RobotSpec, rough: bool, motor: str) -> str:
     """A scene: the robot, the options, light and the terrain geom "floor" (plane or height field)."""
     grid = ('    <texture name="grid" type="2d" builtin="checker" rgb1="0.5 0.55 0.6" rgb2="0.44 0.48 0.53" width="200" '
             'height="200" mark="edge" markrgb="0.85 0.85 0.85"/>\n'
@@ -371,7 +409,7 @@ def scene_xml(t: RobotTables, rough: bool, motor: str = "dcmotor") -> str:
     return (
         f'<mujoco model="{t.name}_{"rough" if rough else "flat"}">\n'
         f"  <!-- {t.name} ({motor} motors) on {kind} ground. Generated by robots/make_models.py. -->\n"
-        f'  <include file="{robot_file(t.name, motor)}"/>\n'
+        f'  <include file="{robot_file(t.name, motor, spec.default_motor)}"/>\n'
         f"  {OPTION}\n"
         '  <visual><global offwidth="1280" offheight="720"/></visual>\n'
         f"{asset}"
@@ -389,10 +427,11 @@ def main() -> None:
     for t, spec in ((GO2, GO2_SPEC), (ALIENGO, ALIENGO_SPEC)):
         d = HERE / t.name
         d.mkdir(exist_ok=True)
-        for motor in MOTORS:
-            (d / robot_file(t.name, motor)).write_text(robot_xml(t, spec, motor))
+        for motor in spec.motors:
+            (d / robot_file(t.name, motor, spec.default_motor)).write_text(robot_xml(t, spec, motor))
             for terrain in ("flat", "rough"):
-                (d / scene_file(terrain, motor)).write_text(scene_xml(t, rough=terrain == "rough", motor=motor))
+                (d / scene_file(terrain, motor, spec.default_motor)).write_text(
+                    scene_xml(t, spec, rough=terrain == "rough", motor=motor))
         print(f"wrote {d}")
 
 

@@ -26,12 +26,16 @@ JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{part}_joint" for leg in LEGS for p
 FOOT_NAMES: tuple[str, ...] = tuple(f"{leg}_foot" for leg in LEGS)
 """Foot body / site / geom names in leg order."""
 
-MOTORS: tuple[str, ...] = ("dcmotor", "ideal")
-"""Motor models, one MJCF per robot each (``robots/make_models.py``): ``dcmotor`` (the default) delivers at most
-tau_stall (1 - |w| / w_0) in the direction of motion (MuJoCo's ``<dcmotor>``, torque-speed line, rotor armature);
-``ideal`` delivers its full peak torque at any joint speed (a position servo clipped at the torque limit)."""
+MOTORS: tuple[str, ...] = ("unitree", "dcmotor", "ideal")
+"""Motor models omninet knows (``robots/make_models.py`` writes one MJCF per robot and model it has, see
+``RobotSpec.motors``; ``omninet_gym.motors``):
 
-DEFAULT_MOTOR = "dcmotor"
+* ``unitree``: the vendor's torque-speed curve (Unitree's actuator model): the full peak torque Y1 up to the knee
+  speed X1, then linear to zero at the no-load speed X2 (MuJoCo's ``<dcmotor>`` whose voltage line passes through
+  (X1, Y1) and (X2, 0), its torque capped at Y1; rotor armature);
+* ``dcmotor``: the pure motor line tau_stall (1 - |w| / w_0) from the URDF effort at rest to zero at the URDF
+  velocity limit (MuJoCo's ``<dcmotor>``, rotor armature);
+* ``ideal``: the full URDF effort at any joint speed (a position servo clipped at the torque limit)."""
 
 
 def check_motor(motor: str) -> str:
@@ -41,16 +45,16 @@ def check_motor(motor: str) -> str:
     return motor
 
 
-def robot_file(robot: str, motor: str = DEFAULT_MOTOR) -> str:
-    """File name of a robot's MJCF under a motor model: ``go2.xml`` (dcmotor), ``go2_ideal.xml``."""
-    return f"{robot}.xml" if check_motor(motor) == DEFAULT_MOTOR else f"{robot}_{motor}.xml"
+def robot_file(robot: str, motor: str, default_motor: str) -> str:
+    """File name of a robot's MJCF under a motor model: ``go2.xml`` (its default motor), ``go2_ideal.xml``."""
+    return f"{robot}.xml" if check_motor(motor) == default_motor else f"{robot}_{motor}.xml"
 
 
-def scene_file(terrain: str, motor: str = DEFAULT_MOTOR) -> str:
-    """File name of a scene: ``scene_flat.xml`` (dcmotor), ``scene_rough_ideal.xml``, ..."""
+def scene_file(terrain: str, motor: str, default_motor: str) -> str:
+    """File name of a scene: ``scene_flat.xml`` (the robot's default motor), ``scene_rough_ideal.xml``, ..."""
     if terrain not in ("flat", "rough"):
         raise ValueError(f"unknown terrain {terrain!r}; valid: 'flat', 'rough'")
-    return f"scene_{terrain}.xml" if check_motor(motor) == DEFAULT_MOTOR else f"scene_{terrain}_{motor}.xml"
+    return f"scene_{terrain}.xml" if check_motor(motor) == default_motor else f"scene_{terrain}_{motor}.xml"
 
 
 SDK_ORDER: tuple[int, ...] = (3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8)
@@ -154,19 +158,42 @@ class RobotSpec:
     ``DomainRandCfg.stand_pose_start_fraction`` starts episodes (None: that option is refused)."""
     omni_schedule: OmniSchedule = OmniSchedule()
     """Stage iterations of the ``omni`` training chain on this robot."""
+    motors: tuple[str, ...] = ("dcmotor", "ideal")
+    """Motor models this robot has an MJCF for (``MOTORS``): ``unitree`` only where the vendor publishes a curve."""
+    default_motor: str = "dcmotor"
+    """The motor model an env uses when none is named (``EnvCfg.motor = None``)."""
+
+    def __post_init__(self) -> None:
+        for m in self.motors:
+            check_motor(m)
+        if self.default_motor not in self.motors:
+            raise ValueError(f"RobotSpec {self.name}: default_motor {self.default_motor!r} not in motors {self.motors}")
+
+    def motor(self, motor: str | None = None) -> str:
+        """``motor`` checked against this robot's models (None: its default), else a ValueError naming the valid ones."""
+        if motor is None:
+            return self.default_motor
+        check_motor(motor)
+        if motor not in self.motors:
+            raise ValueError(f"robot {self.name!r} has no {motor!r} motor model; valid motors: {list(self.motors)}")
+        return motor
 
     @property
     def model_dir(self) -> Path:
         return Path(__file__).resolve().parent / self.name
 
-    def scene_path(self, terrain: str = "flat", motor: str = DEFAULT_MOTOR) -> Path:
-        """MJCF scene with the robot (``motor`` model) on ``flat`` or ``rough`` ground."""
-        return self.model_dir / scene_file(terrain, motor)
+    def scene_path(self, terrain: str = "flat", motor: str | None = None) -> Path:
+        """MJCF scene with the robot (``motor`` model, None: its default) on ``flat`` or ``rough`` ground."""
+        return self.model_dir / scene_file(terrain, self.motor(motor), self.default_motor)
+
+    def robot_path_for(self, motor: str | None = None) -> Path:
+        """The robot MJCF (no floor) under ``motor`` (None: the default)."""
+        return self.model_dir / robot_file(self.name, self.motor(motor), self.default_motor)
 
     @property
     def robot_path(self) -> Path:
         """The robot MJCF with the default motors (bodies and joints are the same in every motor variant)."""
-        return self.model_dir / robot_file(self.name)
+        return self.robot_path_for(None)
 
 
 def leg_pose(front: tuple[float, float, float], rear: tuple[float, float, float]) -> tuple[float, ...]:

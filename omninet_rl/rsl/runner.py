@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from omninet_robots import DEFAULT_MOTOR
+from omninet_robots import get_robot
 from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils import resolve_callable
@@ -44,7 +44,7 @@ def make_metadata(env: OmniNetVecEnv, cfg: TrainCfg, rsl_cfg: dict, obs: TensorD
         "format": CHECKPOINT_FORMAT,
         "robot": getattr(env_cfg, "robot", cfg.robot),
         "task": getattr(env_cfg, "task", cfg.task),
-        "motor": getattr(env_cfg, "motor", DEFAULT_MOTOR),
+        "motor": get_robot(getattr(env_cfg, "robot", cfg.robot)).motor(getattr(env_cfg, "motor", None)),
         "obs_variant": cfg.obs_variant,
         "num_actions": env.num_actions,
         "obs_layout": {str(k): int(v.shape[-1]) for k, v in obs.items()},

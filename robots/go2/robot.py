@@ -25,4 +25,7 @@ GO2 = RobotSpec(
     # starts, the fall penalty (on and off again) and stand starts from rest
     omni_schedule=OmniSchedule(tuck=3150, stand_poses=3400, fall_penalty=3600, fall_penalty_end=3800,
                                stand_starts=3950, stand_starts_at_rest=True, total=4101),
+    # the vendor's curve (robots/make_models.py GO2_M8010) is the default; the pure line and the ideal servo stay
+    motors=("unitree", "dcmotor", "ideal"),
+    default_motor="unitree",
 )

@@ -33,9 +33,9 @@ def test_keys_and_values(env):
     assert info["default_joint_pos"] == list(GO2.default_joint_pos)
     assert info["kp"] == 40.0 and info["kd"] == 1.2  # paper III-A-2
     assert info["action_scale"] == 0.25 and info["control_dt"] == pytest.approx(0.02) and info["sim_dt"] == 0.005
-    assert info["motor"]["model"] == "dcmotor"
-    assert info["motor"]["stall_torque"] == pytest.approx([23.7, 23.7, 45.43] * 4)
-    assert info["motor"]["no_load_speed"] == pytest.approx([30.1, 30.1, 15.70] * 4)
+    assert info["motor"]["model"] == "unitree"  # the Go2's default: the vendor curve (test_motors.py has its values)
+    assert info["motor"]["Y1"] == pytest.approx([20.2, 20.2, 20.2 * 45.43 / 23.7] * 4)
+    assert info["motor"]["X2"] == pytest.approx([30.0, 30.0, 30.0 * 23.7 / 45.43] * 4)
     assert info["joint_limits"][2] == pytest.approx([-2.7227, -0.83776])
     assert info["policy_obs_dim"] == 46 and info["history_length"] == 20
     names = [e["name"] for e in info["policy_obs_layout"]]

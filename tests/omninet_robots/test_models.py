@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from omninet_robots import FOOT_NAMES, JOINT_NAMES, MOTORS, ROBOTS, get_robot
+from omninet_robots import FOOT_NAMES, JOINT_NAMES, ROBOTS, get_robot
 
 from omninet_gym.motors import motor_limits
 
@@ -49,8 +49,7 @@ def test_mass_and_order(name):
     assert tuple(m.joint(int(m.actuator_trnid[i, 0])).name for i in range(m.nu)) == JOINT_NAMES
 
 
-@pytest.mark.parametrize("motor", MOTORS)
-@pytest.mark.parametrize("name", sorted(ROBOTS))
+@pytest.mark.parametrize(("name", "motor"), [(n, m) for n in sorted(ROBOTS) for m in get_robot(n).motors])
 def test_joint_limits_and_actuators(name, motor):
     m, t, spec = _model(name, motor=motor), TABLES[name], get_robot(name)
     limits = motor_limits(m)
@@ -61,14 +60,19 @@ def test_joint_limits_and_actuators(name, motor):
         np.testing.assert_allclose(m.jnt_range[j + 1], t[key], atol=1e-9)
         np.testing.assert_allclose(m.actuator_ctrlrange[j], t[key], atol=1e-9)
         effort = t["effort"][("hip", "thigh", "calf").index(part)]
+        if motor == "unitree":  # the vendor curve's peak (docs/robots.md): below the URDF effort
+            effort = limits.peak_torque[j]
+            assert effort < t["effort"][("hip", "thigh", "calf").index(part)]
         np.testing.assert_allclose(m.actuator_forcerange[j], (-effort, effort), atol=1e-9)
         if motor == "ideal":
             assert m.actuator_gainprm[j, 0] == spec.kp and m.actuator_biasprm[j, 1] == -spec.kp
             assert m.actuator_biasprm[j, 2] == -spec.kd
             assert limits.no_load_speed[j] == np.inf and m.dof_armature[6 + j] == 0
-        else:  # <dcmotor>: kp, kd in its controller; no-load speed = the URDF velocity limit
+        else:  # <dcmotor>: kp, kd in its controller; no-load speed = the URDF velocity limit (dcmotor)
             assert m.actuator_gainprm[j, 4] == spec.kp and m.actuator_gainprm[j, 6] == spec.kd
-            assert limits.no_load_speed[j] == pytest.approx(t["velocity"][("hip", "thigh", "calf").index(part)])
+            assert m.dof_armature[6 + j] == pytest.approx(m.dof_armature[6 + j % 3])
+            if motor == "dcmotor":
+                assert limits.no_load_speed[j] == pytest.approx(t["velocity"][("hip", "thigh", "calf").index(part)])
     # the default pose is inside the limits
     q0 = np.array(spec.default_joint_pos)
     assert np.all(q0 >= m.jnt_range[1:, 0]) and np.all(q0 <= m.jnt_range[1:, 1])

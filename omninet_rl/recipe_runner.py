@@ -1,0 +1,107 @@
+"""Runs a training recipe (``omninet_gym.recipe``): stage by stage, one env per stage, on one runner.
+
+At each stage boundary the env is rebuilt from ``env_cfg_at`` (command ranges, rewards, start-state mix and terrain
+are construction-time parts of the env), the algorithm deltas are set on the runner's PPO, and rsl-rl's loop runs
+the stage's iterations; rsl-rl saves a checkpoint at the end of each. The recipe travels in every checkpoint's
+metadata, so ``--resume`` continues the recipe the run started with, at the checkpoint's iteration.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from typing import Any
+
+from omninet_gym.config import EnvCfg
+from omninet_gym.recipe import Recipe, env_cfg_at
+
+from .config import AlgorithmCfg
+
+STAGE_ALGORITHM_FIELDS: tuple[str, ...] = ("entropy_coef", "learning_rate", "desired_kl", "clip_param",
+                                           "value_loss_coef", "estimator_beta", "max_grad_norm", "num_learning_epochs")
+"""``AlgorithmCfg`` fields a stage may change in a running PPO (the others shape the optimizer or the storage)."""
+
+RECIPE_KEY = "recipe"
+"""Key of the recipe (``Recipe.to_dict()``) in checkpoint metadata."""
+
+
+def check_algorithm_deltas(recipe: Recipe) -> None:
+    """Refuse a stage algorithm delta that names no ``AlgorithmCfg`` field or one a running PPO cannot change."""
+    names = {f.name for f in dataclasses.fields(AlgorithmCfg)}
+    for s in recipe.stages:
+        for key in s.algorithm:
+            if key not in names:
+                raise ValueError(f"recipe {recipe.name}: stage {s.name}: AlgorithmCfg has no field {key!r}")
+            if key not in STAGE_ALGORITHM_FIELDS:
+                raise ValueError(f"recipe {recipe.name}: stage {s.name}: {key!r} cannot change during a run; "
+                                 f"stages may set {list(STAGE_ALGORITHM_FIELDS)}")
+
+
+def apply_algorithm(alg: Any, deltas: dict[str, Any], at_stage_start: bool) -> None:
+    """Set a stage's algorithm ``deltas`` on a running ``EstimatorPPO``. The learning rate is set only when the
+    stage starts (the KL schedule adapts it afterwards, also across a resume)."""
+    for key, value in deltas.items():
+        if key == "learning_rate":
+            if at_stage_start:
+                alg.set_learning_rate(float(value))
+        elif key == "entropy_coef":
+            alg.base_entropy_coef = alg.entropy_coef = float(value)
+        else:
+            setattr(alg, key, value)
+
+
+def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[EnvCfg, int], Any],
+               end: int, env_cfg: EnvCfg | None = None, warm_start: Callable[[Any], Any] | None = None, init_at_random_ep_len: bool = True,
+               log: Callable[[str], None] = print) -> list[dict]:
+    """Train ``runner`` through ``recipe`` from its current iteration up to (not including) ``end``.
+
+    Args:
+        runner: an ``OmniNetRunner`` (its env is replaced where the recipe's env differs from ``env_cfg``).
+        recipe: the recipe.
+        base: the env config of ``recipe.env_options``.
+        build_env: ``(cfg, stage_index) -> env``, a new env for a stage (the runner's is closed when replaced).
+        end: first iteration not to run (past ``recipe.total`` the last stage goes on).
+        env_cfg: the config of the runner's current env (None: unknown, it is replaced).
+        warm_start: called with the runner before a ``warm_start`` stage's first iteration (None: skipped).
+        init_at_random_ep_len: rsl-rl's staggered episode starts, at every stage start.
+        log: console output.
+
+    Returns:
+        One dict per stage segment run: name, first and last iteration, env steps and wall-clock seconds.
+    """
+    from .rsl.vecenv import OmniNetVecEnv
+
+    check_algorithm_deltas(recipe)
+    steps = int(runner.cfg["num_steps_per_env"])
+    num_envs = int(runner.env.num_envs)
+    segments: list[dict] = []
+    while runner.current_learning_iteration < end:
+        it = runner.current_learning_iteration
+        i = recipe.stage_index(it)
+        stage = recipe.stages[i]
+        stop = end if i + 1 == len(recipe.stages) else min(recipe.end_of(i), end)
+        want = env_cfg_at(recipe, base, it, steps)
+        if want != env_cfg:
+            old = runner.env
+            runner.env = OmniNetVecEnv(build_env(want, i))
+            old.close()
+            env_cfg = want
+            runner.metadata["deployment_info"] = runner.env.deployment_info() or runner.metadata["deployment_info"]
+        unwrapped = getattr(runner.env.env, "unwrapped", runner.env.env)
+        if hasattr(unwrapped, "set_training_step"):
+            unwrapped.set_training_step(it * steps)
+        apply_algorithm(runner.alg, recipe.algorithm_at(it), at_stage_start=it == stage.start)
+        if stage.warm_start and it == stage.start and warm_start is not None:
+            warm_start(runner)
+        log(f"[omninet] recipe {recipe.name} ({recipe.robot}): stage {i + 1}/{len(recipe.stages)} {stage.name}, "
+            f"iterations {it}..{stop - 1}")
+        t0 = time.time()
+        runner.learn(stop - it, init_at_random_ep_len=init_at_random_ep_len)
+        runner.current_learning_iteration = stop  # rsl-rl leaves it at the last iteration run
+        segments.append({"stage": stage.name, "first": it, "last": stop - 1, "env_steps": (stop - it) * steps * num_envs,
+                         "wall_s": round(time.time() - t0, 1)})
+    return segments
+
+
+__all__ = ["RECIPE_KEY", "STAGE_ALGORITHM_FIELDS", "apply_algorithm", "check_algorithm_deltas", "run_recipe"]
