@@ -37,7 +37,7 @@ def _sync(device: torch.device) -> None:
 
 
 def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, warmup: int, seed: int, cone: str,
-        backend: str = "cpu", device: str = "cpu", motor: str = "dcmotor") -> dict:
+        backend: str = "cpu", device: str = "cpu", motor: str | None = None) -> dict:
     cfg = make_cfg(task, robot)
     cfg.sim.cone = cone
     cfg.motor = motor
@@ -83,7 +83,7 @@ def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, war
         "task": task,
         "robot": robot,
         "cone": c.sim.cone,
-        "motor": c.motor,
+        "motor": env.motor,
         "backend": c.backend,
         "device": str(dev),
         "decimation": c.sim.decimation,
@@ -116,7 +116,7 @@ def main() -> None:
     p.add_argument("--cone", default="pyramidal", choices=["pyramidal", "elliptic"], help="friction cone")
     p.add_argument("--backend", default="cpu", choices=["cpu", "warp"], help="simulation backend")
     p.add_argument("--device", default="cpu", help="torch device of the env: cpu | cuda | cuda:<i>")
-    p.add_argument("--motor", nargs="+", default=["dcmotor"], choices=["dcmotor", "ideal"],
+    p.add_argument("--motor", nargs="+", default=["unitree"], choices=["unitree", "dcmotor", "ideal"],
                    help="motor model(s), measured one after the other in the same run")
     p.add_argument("--json", action="store_true", help="print one JSON object per motor model")
     a = p.parse_args()

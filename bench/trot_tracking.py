@@ -24,7 +24,8 @@ def main() -> None:
     ap.add_argument("--num-envs", type=int, default=64)
     ap.add_argument("--seconds", type=float, default=4.0)
     ap.add_argument("--seed", type=int, default=123)
-    ap.add_argument("--motor", default="dcmotor", choices=("dcmotor", "ideal"), help="motor model of the env")
+    ap.add_argument("--motor", default=None, choices=("unitree", "dcmotor", "ideal"),
+                    help="motor model of the env (default: the robot's)")
     ap.add_argument("--robot", default="go2", choices=("go2", "aliengo"))
     a = ap.parse_args()
     from omninet_rl.policy import load_agent

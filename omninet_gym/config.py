@@ -99,8 +99,9 @@ class CommandsCfg:
 
 @dataclass
 class CurriculumCfg:
-    """Schedules over training time (policy steps per env, ``env.common_step_counter``) that make omnidirectional
-    jumps emerge; both are off by default. A resumed run continues them where its checkpoint stopped."""
+    """Ramps over training time (policy steps per env, ``env.common_step_counter``) that make omnidirectional jumps
+    emerge; both are off by default and set by a recipe stage (``omninet_gym.recipe``). A resumed run continues them
+    where its checkpoint stopped."""
 
     command_scale_start: float = 1.0
     """Drawn v_x, v_y and yaw-rate commands are multiplied by a scale that starts here and grows linearly to 1."""
@@ -115,18 +116,6 @@ class CurriculumCfg:
     """Policy steps per env over which the assisted fraction falls linearly to 0 (the policy must end without it)."""
     takeoff_assist_origin: int = 0
     """Policy step per env at which the take-off assist begins (a recipe stage's start)."""
-    reward_stages: tuple[tuple[int, dict[str, float]], ...] = ()
-    """Later training stages: (policy steps per env, {reward term: weight}); from its step on a stage's weights
-    apply on top of the earlier stages' (by step). A term a stage names may be off (weight 0) before it."""
-    stand_start_stages: tuple[tuple[int, float], ...] = ()
-    """Later stand starts: (policy steps per env, ``stand_start_probability``); from its step on, episodes that
-    begin draw a stand start with that probability instead of the commands config's (the latest stage applies)."""
-    stand_pose_stages: tuple[tuple[int, float], ...] = ()
-    """Later stand-pose starts: (policy steps per env, ``DomainRandCfg.stand_pose_start_fraction``); from its step
-    on, that share of the resets starts at rest in the stand (the latest stage applies)."""
-    resampling_stages: tuple[tuple[int, float], ...] = ()
-    """Later command periods: (policy steps per env, ``resampling_time_s``); from its step on the commands are
-    redrawn at that period instead of the commands config's (the latest stage by step applies)."""
 
 
 @dataclass
@@ -218,7 +207,7 @@ class DomainRandCfg:
     com_shift_range: tuple[float, float] = (-0.05, 0.05)
     """CoM shift [m] (Table II)."""
     motor_strength: bool = True
-    """Scale each motor's torque per env and joint (PD gains, and for ``dcmotor`` its whole torque-speed line)."""
+    """Scale each motor's torque per env and joint (PD gains, and for ``unitree`` / ``dcmotor`` the whole torque-speed curve)."""
     motor_strength_range: tuple[float, float] = (0.9, 1.1)
     """Motor strength factor (Table II)."""
     actuation_delay: bool = True

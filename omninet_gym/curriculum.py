@@ -1,14 +1,12 @@
-"""Training-time schedules that make omnidirectional jumps emerge (``CurriculumCfg``): a command curriculum that
-widens the planar and yaw-rate commands, a take-off assist annealed to zero, later stages' reward weights, a
-later command resampling period, later stand starts and later stand-pose starts.
+"""Training-time ramps that make omnidirectional jumps emerge (``CurriculumCfg``): a command curriculum that widens
+the planar and yaw-rate commands, and a take-off assist annealed to zero.
 
-All are functions of the policy steps per env since training began (``env.common_step_counter``, which a
-resumed run restores from its checkpoint's iteration), so a run can stop and resume anywhere in the schedule.
+Both are functions of the policy steps per env since training began (``env.common_step_counter``, which a resumed
+run restores from its checkpoint's iteration), counted from the recipe stage that starts them, so a run can stop and
+resume anywhere. Everything else a stage changes is part of the env it builds (``omninet_gym.recipe``).
 """
 
 from __future__ import annotations
-
-from collections.abc import Callable
 
 import torch
 
@@ -34,53 +32,6 @@ def assist_fraction(cfg: CurriculumCfg, step: int) -> float:
     return cfg.takeoff_assist * (1.0 - _progress(step - cfg.takeoff_assist_origin, cfg.takeoff_assist_steps))
 
 
-def reward_weights(cfg: CurriculumCfg, step: int) -> dict[str, float]:
-    """Reward weights the stages set at ``step`` (later stages override earlier ones; empty before the first)."""
-    out: dict[str, float] = {}
-    for at, weights in sorted(cfg.reward_stages, key=lambda stage: stage[0]):
-        if step >= at:
-            out.update(weights)
-    return out
-
-
-def _latest(stages: tuple[tuple[int, float], ...], step: int, default: float, name: str,
-            ok: Callable[[float], bool], need: str) -> float:
-    """Value of the latest of ``stages`` (step, value) begun at ``step``, else ``default``; a value failing ``ok``
-    raises, naming the config field ``name``."""
-    out = default
-    for at, value in sorted(stages, key=lambda stage: stage[0]):
-        if not ok(value):
-            raise ValueError(f"{name}: {need}, got {value} at step {at}")
-        if step >= at:
-            out = value
-    return out
-
-
-def resampling_time(cfg: CurriculumCfg, step: int, default: float) -> float:
-    """Command resampling period [s] at ``step``: the latest ``resampling_stages`` entry begun, else ``default``."""
-    return _latest(cfg.resampling_stages, step, default, "resampling_stages", lambda v: v > 0,
-                   "a command period must be > 0 s")
-
-
-def stand_start_probability(cfg: CurriculumCfg, step: int, default: float) -> float:
-    """Share of episode starts that are stand starts at ``step``: the latest ``stand_start_stages`` entry begun,
-    else ``default``."""
-    return _latest(cfg.stand_start_stages, step, default, "stand_start_stages", lambda v: 0.0 <= v <= 1.0,
-                   "a probability must be in [0, 1]")
-
-
-def stand_pose_fraction(cfg: CurriculumCfg, step: int, default: float) -> float:
-    """Share of resets that start in the stand pose at ``step``: the latest ``stand_pose_stages`` entry begun, else
-    ``default``."""
-    return _latest(cfg.stand_pose_stages, step, default, "stand_pose_stages", lambda v: 0.0 <= v <= 1.0,
-                   "a share must be in [0, 1]")
-
-
-def scheduled_terms(cfg: CurriculumCfg) -> set[str]:
-    """Reward terms some stage sets (kept by the reward manager even while their weight is 0)."""
-    return {name for _, weights in cfg.reward_stages for name in weights}
-
-
 def assist_velocity(command: torch.Tensor, base_quat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """World-frame planar velocity (n, 2) and yaw rate (n,) that fulfil ``command`` (n, 4) [v_x, v_y, yaw rate,
     h] in the heading frame of ``base_quat`` (n, 4, wxyz)."""
@@ -91,5 +42,4 @@ def assist_velocity(command: torch.Tensor, base_quat: torch.Tensor) -> tuple[tor
     return torch.stack([c * vx - s * vy, s * vx + c * vy], dim=-1), command[:, 2]
 
 
-__all__ = ["assist_fraction", "assist_velocity", "command_scale", "resampling_time", "reward_weights",
-           "scheduled_terms", "stand_pose_fraction", "stand_start_probability"]
+__all__ = ["assist_fraction", "assist_velocity", "command_scale"]

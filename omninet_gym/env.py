@@ -19,16 +19,7 @@ from tensordict import TensorDict
 
 from .commands import CommandManager
 from .config import CurriculumCfg, EnvCfg
-from .curriculum import (
-    assist_fraction,
-    assist_velocity,
-    command_scale,
-    resampling_time,
-    reward_weights,
-    scheduled_terms,
-    stand_pose_fraction,
-    stand_start_probability,
-)
+from .curriculum import assist_fraction, assist_velocity, command_scale
 from .deployment import deployment_info
 from .jump import JumpTracker
 from .kinematics import IKTargetsCfg, LegKinematics, phase_pose_targets
@@ -84,17 +75,14 @@ class OmniJumpEnv(gym.Env):
         self.randomizer = DomainRandomizer(
             cfg.randomization, self.backend, self.robot, num_envs, cfg.sim.dt, self.device, self.gen
         )
-        if cfg.curriculum.stand_pose_stages and self.robot.stand_joint_pos is None:
-            raise ValueError(f"curriculum.stand_pose_stages needs the robot's stand_joint_pos; {self.robot.name} has none")
         self.randomizer.apply_startup()
         self.commands = CommandManager(cfg.commands, num_envs, self.step_dt, self.device, self.gen)
         self.commands.scale = command_scale(cfg.curriculum, 0)
         self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
         self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device,
-                                            scheduled=scheduled_terms(cfg.curriculum) | set(cfg.reward_weights))
+                                            scheduled=set(cfg.reward_weights))
         self.reward_manager.set_weights(cfg.reward_weights)
         self.termination_manager = TerminationManager(cfg.terminations)
-        self._stage_weights: dict[str, float] = {}
         self._has_schedules = cfg.curriculum != CurriculumCfg()
         self.history = History(
             num_envs, cfg.observations.history_length, sum(n for _, n, _ in POLICY_LAYOUT), self.device
@@ -288,21 +276,9 @@ class OmniJumpEnv(gym.Env):
             log["Jump/aerial_time"] = float(self.jump.air_time[td].mean())
 
     def _curriculum(self) -> None:
-        """Advance the training schedules (``omninet_gym.curriculum``): command scale, reward stages, command period,
-        stand starts and take-off assist."""
+        """Advance the training ramps (``omninet_gym.curriculum``): command scale and take-off assist."""
         c = self.cfg.curriculum
         self.commands.scale = command_scale(c, self.common_step_counter)
-        period = resampling_time(c, self.common_step_counter, self.cfg.commands.resampling_time_s)
-        self.commands.resample_steps = max(1, round(period / self.step_dt))
-        self.commands.stand_start_probability = stand_start_probability(
-            c, self.common_step_counter, self.cfg.commands.stand_start_probability)
-        if c.stand_pose_stages:
-            self.randomizer.stand_pose_fraction = stand_pose_fraction(
-                c, self.common_step_counter, self.cfg.randomization.stand_pose_start_fraction)
-        weights = reward_weights(c, self.common_step_counter)
-        if weights and weights != self._stage_weights:
-            self.reward_manager.set_weights(weights)
-            self._stage_weights = weights
         frac = assist_fraction(c, self.common_step_counter)
         if frac <= 0:
             return

@@ -21,8 +21,8 @@ checks the two agree)."""
 ROBOTS: tuple[str, ...] = tuple(ROBOT_SPECS)
 """Robot names: the specs of ``omninet_robots``."""
 LOGGERS = ("tensorboard", "wandb")
-PRESETS = ("paper", "cpu", "omni", "trot")
-PRESET_TASKS = {"omni": "jump", "trot": "trot"}
+PRESETS = ("paper", "cpu", "trot")
+PRESET_TASKS = {"trot": "trot"}
 """Presets that train one task only."""
 
 ALGORITHM_CLASS = "omninet_rl.adapter:EstimatorPPO"
@@ -53,13 +53,6 @@ class NetworkCfg:
     """Separate running normalisation of the 920-D history before the estimator."""
 
 
-def check_refit(start: int | None, end: int | None, lr: float) -> None:
-    """Refuse an estimator refit that cannot run: a negative start, an end not after the start, a rate <= 0."""
-    if (start is not None and start < 0) or (end is not None and (start is None or end <= start)) or not lr > 0:
-        raise ValueError(f"estimator_refit_from must be None or >= 0, estimator_refit_to None or after it and "
-                         f"estimator_refit_lr > 0, got {start}, {end} and {lr}")
-
-
 @dataclass
 class AlgorithmCfg:
     """PPO hyper-parameters (docs/sources.md §S7, the authors' legged_gym values) plus the estimator weight β."""
@@ -80,8 +73,6 @@ class AlgorithmCfg:
     """Weight of the value loss inside L_policy."""
     entropy_coef: float = 0.01
     """Weight of the entropy bonus inside L_policy."""
-    entropy_coef_stages: list[tuple[int, float]] = field(default_factory=list)
-    """Later training stages: (learning iteration, entropy weight from that iteration on), in increasing order."""
     learning_rate: float = 1.0e-3
     """Initial Adam learning rate (adapted by the KL schedule)."""
     max_grad_norm: float = 1.0
@@ -102,14 +93,6 @@ class AlgorithmCfg:
     rollout_mixed_precision: bool = False
     """bf16 autocast for the rollout's policy and value inference too (actions, values and log-probs stored in
     fp32); the update then compares log-probs computed at the same precision."""
-    estimator_refit_from: int | None = None
-    """From this learning iteration on only the estimator learns (L_reg alone, its own Adam at
-    ``estimator_refit_lr``), the policy and critic frozen: an estimator refit at the end of a chain (None: never)."""
-    estimator_refit_to: int | None = None
-    """First learning iteration after the refit, PPO again (the policy adapts to the refitted estimates; None: the
-    refit lasts to the end)."""
-    estimator_refit_lr: float = 1.0e-3
-    """Fixed Adam learning rate of the estimator refit."""
     fused_optimizer: bool = True
     """Adam's fused kernel (``torch.optim.Adam(fused=True)``): the same update rule in one pass over the parameters
     instead of a loop of small ops (docs/benchmarks.md: about 4x faster optimizer steps on the CPU)."""
@@ -132,8 +115,8 @@ class TrainCfg:
     max_iterations: int = 5000
     """PPO iterations to run in this invocation (paper: 5000 "episodes")."""
     chain_total: bool = False
-    """``max_iterations`` is the whole chain's length: a ``--resume`` without ``--max-iterations`` runs only what
-    is left of it (up to iteration ``max_iterations - 1``)."""
+    """``max_iterations`` is the whole run's length (a recipe's total): a ``--resume`` without ``--max-iterations``
+    runs only what is left of it (up to iteration ``max_iterations - 1``)."""
     num_steps_per_env: int = 24
     """Rollout length per iteration (docs/sources.md §S7)."""
     save_interval: int = 50
@@ -161,8 +144,8 @@ class TrainCfg:
     """Env options this preset trains with (``rewards``, ``terminations``, ``estimator_xy``, ``commands``,
     ``motor``: the ``gym.make`` keywords); a command-line flag wins over them."""
     init_policy: str | None = None
-    """An exported ONNX policy whose actor and estimator start the run (not with ``--resume``); ``shipped`` = the
-    robot's shipped policy of the task (``omninet_rl.init_policy``)."""
+    """An exported ONNX policy whose actor and estimator start the run (a fine-tune; not with ``--resume``; in place
+    of a recipe's warm start); ``shipped`` = the robot's shipped policy of the task (``omninet_rl.init_policy``)."""
     init_policy_std: float = 0.3
     """Policy std set after ``init_policy`` is loaded (exploration around the loaded mean)."""
     init_policy_learning_rate: float = 1e-4
@@ -194,8 +177,6 @@ class TrainCfg:
             raise ValueError(f"max_iterations must be >= 0, got {self.max_iterations}")
         if not 0.0 <= self.algorithm.estimator_beta <= 1.0:
             raise ValueError(f"estimator_beta must be in [0, 1], got {self.algorithm.estimator_beta}")
-        alg = self.algorithm
-        check_refit(alg.estimator_refit_from, alg.estimator_refit_to, alg.estimator_refit_lr)
         batch = self.num_envs * self.num_steps_per_env
         if batch < self.algorithm.num_mini_batches:
             raise ValueError(f"num_envs*num_steps_per_env = {batch} is smaller than num_mini_batches")
@@ -235,7 +216,6 @@ class TrainCfg:
             },
             "algorithm": {"class_name": ALGORITHM_CLASS,
                           **{k: v for k, v in dataclasses.asdict(alg).items() if k != "symmetry"},
-                          "entropy_coef_stages": [[int(it), float(c)] for it, c in alg.entropy_coef_stages],
                           "symmetry_cfg": {"use_data_augmentation": True, "use_mirror_loss": False,
                                            "data_augmentation_func": SYMMETRY_FUNC} if alg.symmetry else None},
             "actor": {
@@ -272,28 +252,6 @@ def _cpu(robot: str) -> TrainCfg:
     return cfg
 
 
-def _omni(robot: str) -> TrainCfg:
-    # The omnidirectional chain on a CPU (docs/training.md): the cpu preset, started from the shipped jump policy
-    # (a critic warm-up first), under the omni command stage (wide ranges, command curriculum, annealed take-off
-    # assist) with the authors' reward weights (height paid in flight), their termination set and the history-window
-    # estimator frame. The schedules run by themselves over the iterations; --resume continues them. The stage
-    # iterations are the robot's (its spec's omni_schedule).
-    at = ROBOT_SPECS[robot].omni_schedule
-    cfg = _cpu(robot)
-    cfg.preset = "omni"
-    cfg.max_iterations = at.total
-    cfg.chain_total = True
-    # a smaller entropy bonus with stage 3 (Go2: from 1500): at 0.01 the action std had grown from 0.3 to 1.0
-    cfg.algorithm.entropy_coef_stages = [] if at.low_entropy is None else [(at.low_entropy, 0.0025)]
-    cfg.algorithm.estimator_refit_from, cfg.algorithm.estimator_refit_to = at.estimator_refit, at.estimator_refit_end
-    cfg.save_interval = 25
-    cfg.init_policy = "shipped"
-    cfg.critic_warmup_iterations = 20
-    cfg.env_overrides = {"rewards": "flight_authors", "terminations": "authors", "estimator_xy": "window",
-                         "commands": "omni"}
-    return cfg
-
-
 def _trot(robot: str) -> TrainCfg:
     # The trot partner on a CPU (docs/training.md "Trot"): the cpu preset's update at 512 envs (a trot needs fewer
     # samples per iteration than a jump), estimator x, y over the history window; with --init-policy a critic
@@ -310,7 +268,7 @@ def _trot(robot: str) -> TrainCfg:
 
 def make_train_cfg(preset: str = "paper", **overrides: Any) -> TrainCfg:
     """A preset with top-level field overrides applied (``None`` values are ignored), validated."""
-    makers = {"paper": _paper, "cpu": _cpu, "omni": _omni, "trot": _trot}
+    makers = {"paper": _paper, "cpu": _cpu, "trot": _trot}
     if preset not in makers:
         raise ValueError(f"unknown preset {preset!r}; valid: {list(makers)}")
     robot = overrides.get("robot") or "go2"

@@ -46,14 +46,15 @@ def apply_algorithm(alg: Any, deltas: dict[str, Any], at_stage_start: bool) -> N
             if at_stage_start:
                 alg.set_learning_rate(float(value))
         elif key == "entropy_coef":
-            alg.base_entropy_coef = alg.entropy_coef = float(value)
+            alg.entropy_coef = float(value)
         else:
             setattr(alg, key, value)
 
 
 def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[EnvCfg, int], Any],
                end: int, env_cfg: EnvCfg | None = None, warm_start: Callable[[Any], Any] | None = None, init_at_random_ep_len: bool = True,
-               log: Callable[[str], None] = print) -> list[dict]:
+               log: Callable[[str], None] = print, on_segment: Callable[[list[dict]], None] | None = None
+               ) -> list[dict]:
     """Train ``runner`` through ``recipe`` from its current iteration up to (not including) ``end``.
 
     Args:
@@ -66,6 +67,7 @@ def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[E
         warm_start: called with the runner before a ``warm_start`` stage's first iteration (None: skipped).
         init_at_random_ep_len: rsl-rl's staggered episode starts, at every stage start.
         log: console output.
+        on_segment: called with the segments so far after each one.
 
     Returns:
         One dict per stage segment run: name, first and last iteration, env steps and wall-clock seconds.
@@ -101,6 +103,8 @@ def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[E
         runner.current_learning_iteration = stop  # rsl-rl leaves it at the last iteration run
         segments.append({"stage": stage.name, "first": it, "last": stop - 1, "env_steps": (stop - it) * steps * num_envs,
                          "wall_s": round(time.time() - t0, 1)})
+        if on_segment is not None:
+            on_segment(segments)
     return segments
 
 

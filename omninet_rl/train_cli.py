@@ -1,9 +1,10 @@
 """Train an OmniNet jump (or trot) policy with its height estimator: a thin CLI over :mod:`omninet_rl`.
 
-    python train.py --task jump --robot go2                        # preset "cpu" on CPU, "paper" on CUDA
+    python train.py --task jump --robot go2                        # the jump recipe from nothing to the policy
     python train.py --task jump --num-envs 64 --max-iterations 3   # smoke run
     python train.py --task jump --resume latest                    # continue the newest jump-go2 run
-    python train.py --task jump --preset omni                      # the omnidirectional chain (docs/training.md)
+    python train.py --task jump --recipe paper                     # Table I, one stage (reference)
+    python train.py --task jump --init-policy shipped --recipe none  # fine-tune the shipped policy
     python train.py --task trot --preset trot                      # the trot partner
     torchrun --nproc_per_node=4 train.py --task jump --device cuda # multi-GPU (rsl-rl's own NCCL support)
     torchrun --nproc_per_node=2 train.py --task jump --device cpu  # the same all-reduce path on CPU processes (gloo)
@@ -25,6 +26,7 @@ import dataclasses
 import datetime
 import importlib.util
 import random
+import signal
 import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -39,7 +41,8 @@ from omninet_gym.tasks import REWARD_PRESETS
 from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint, to_plain
 from omninet_rl.config import LOGGERS, PRESET_TASKS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.estimator import OBS_VARIANTS
-from omninet_rl.recipe_runner import RECIPE_KEY
+from omninet_rl.recipe_runner import RECIPE_KEY, check_algorithm_deltas
+from omninet_rl.rsl.runner import TrainingInterrupted
 
 DEFAULT_LOG_ROOT = Path("logs")
 
@@ -77,13 +80,6 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _non_negative_int(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The CLI; every flag documented (``python train.py --help``)."""
     p = argparse.ArgumentParser(
@@ -97,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", choices=ROBOTS, default=None, help="robot model (default go2)")
     p.add_argument("--num-envs", type=_positive_int, default=None, metavar="N",
                    help="parallel envs per process (default: from the preset, paper 4096, cpu 1024)")
-    p.add_argument("--max-iterations", type=_non_negative_int, default=None, metavar="K",
+    p.add_argument("--max-iterations", type=_positive_int, default=None, metavar="K",
                    help="PPO iterations to run in this invocation; with --resume, iterations added after the "
                    "checkpoint (default: from the preset, paper 5000, cpu 1500)")
     p.add_argument("--device", default=None,
@@ -109,14 +105,14 @@ def build_parser() -> argparse.ArgumentParser:
                    "checkpoint of this task-robot); restores weights, optimizer, normalisers, learning rate and "
                    "continues at the next iteration, in a new run folder")
     p.add_argument("--save-interval", type=_positive_int, default=None, metavar="K",
-                   help="checkpoint (and export) every K iterations (default: from the preset, 50; omni 25)")
+                   help="checkpoint (and export) every K iterations (default: from the preset, 50; 25 with a recipe)")
     p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME>")
     p.add_argument("--logger", choices=LOGGERS, default="tensorboard",
                    help="tensorboard (default) or wandb (needs `pip install wandb`; project from WANDB_PROJECT, "
                    "default 'omninet')")
     p.add_argument("--preset", choices=PRESETS, default=None,
                    help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/learner.md), "
-                   "bf16 update; omni: the omnidirectional jump chain from the shipped jump policy; trot: the trot "
+                   "bf16 update; trot: the trot "
                    "partner (--task trot) (default: cpu on a CPU device, paper on CUDA)")
     p.add_argument("--recipe", default=None, metavar="NAME",
                    help="training recipe (omninet_gym.recipes): the stages the run goes through, from nothing to the "
@@ -135,12 +131,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--terminations", choices=["paper", "authors"], default=None,
                    help="contact terminations: paper (trunk, hip, thigh, calf; default) or authors (calf contacts only "
                         "penalised, as in the authors' release)")
-    p.add_argument("--commands", choices=["full", "in_place", "omni"], default=None,
-                   help="command stage: full (default ranges), in_place (heights only) or omni (wide ranges for long, "
-                        "side and turning jumps, with a command curriculum and an annealed take-off assist)")
+    p.add_argument("--commands", choices=["full", "in_place"], default=None,
+                   help="command stage: full (default ranges) or in_place (heights only); a recipe's stages widen "
+                        "them")
     p.add_argument("--motor", choices=list(MOTORS), default=None,
-                   help="motor model: dcmotor (torque falls linearly with joint speed, Unitree's limits; default) or "
-                        "ideal (full torque at any speed); recorded in checkpoints and exports")
+                   help="motor model (default: the robot's own; Go2: unitree, the vendor's torque-speed curve): "
+                        "unitree, dcmotor (the pure motor line) or ideal (full torque at any speed); recorded in "
+                        "checkpoints and exports")
     p.add_argument("--allow-motor-change", action="store_true",
                    help="with --resume: accept a checkpoint trained under another motor model (fine-tuning it onto "
                         "this one); without it such a resume is refused")
@@ -149,7 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "ignored with --resume)")
     p.add_argument("--init-policy", default=None, metavar="X.onnx|shipped",
                    help="start from an exported policy's actor and estimator (a critic warm-up first); 'shipped' = the "
-                        "robot's shipped policy of the task (preset omni does this; ignored with --resume)")
+                        "robot's shipped policy of the task (a fine-tune: it replaces a recipe's warm start; ignored with "
+                        "--resume)")
     p.add_argument("--epochs", type=_positive_int, default=None, metavar="E",
                    help="PPO epochs over each rollout (default: from the preset, 5 as the authors; fewer = faster "
                         "iterations, less reuse per sample: docs/benchmarks.md)")
@@ -420,37 +418,80 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
                 + f"\n[omninet] logging to {run_dir}",
                 flush=True,
             )
-        if plan is None:
-            runner.learn(cfg.max_iterations, init_at_random_ep_len=cfg.init_at_random_ep_len)
-            last = runner.current_learning_iteration
-        else:
-            from omninet_rl.recipe_runner import run_recipe
-
-            def build_env(env_cfg: Any, stage: int) -> Any:
-                return factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device,
-                               seed=cfg.seed + 1000 * stage, cfg=env_cfg)
-
-            def recipe_warm_start(r: Any) -> None:
-                from omninet_rl.warmstart import warm_start
-
-                summary = warm_start(r)
-                if run_dir is not None:
-                    save_warm_start(run_dir, r, summary)
-
-            segments = run_recipe(runner, plan.recipe, plan.base, build_env, start + cfg.max_iterations,
-                                  env_cfg=plan.first_env_cfg, warm_start=recipe_warm_start if warm_by_recipe else None,
-                                  init_at_random_ep_len=cfg.init_at_random_ep_len)
+        stops = StopOnSignal(runner)
+        try:
+            last = train_loop(runner, cfg, plan, factory, run_dir, warm_by_recipe, start)
+        except TrainingInterrupted as e:
             env = runner.env
-            last = runner.current_learning_iteration - 1
-            if run_dir is not None and segments:
-                text = yaml.safe_dump({"recipe": plan.recipe.name, "segments": segments}, sort_keys=False)
-                atomic_write(run_dir / "stages.yaml", lambda f: f.write(text.encode()))
+            where = (f"saved {e.path}; exported to {Path(e.path).parent / 'exported'}" if e.path
+                     else "nothing saved (no log folder)")
+            print(f"[omninet] {e.reason}: stopped after iteration {e.iteration}: {where}; continue with --resume "
+                  f"{e.path or 'latest'}", flush=True)
+            raise SystemExit(128 + int(stops.signum or signal.SIGINT)) from None
+        finally:
+            stops.restore()
+        env = runner.env
         if run_dir is not None and cfg.max_iterations > 0:
             print(f"[omninet] saved {run_dir / f'model_{last}.pt'}; exported to {run_dir / 'exported'} "
                   "(policy.onnx, policy.pt, policy.json)", flush=True)
     finally:
         env.close()
     return run_dir
+
+
+class StopOnSignal:
+    """SIGINT / SIGTERM while training: the first asks the runner to stop after the iteration in progress (it saves
+    and exports it), a second SIGINT interrupts at once. :meth:`restore` puts the previous handlers back."""
+
+    def __init__(self, runner: Any) -> None:
+        self.runner = runner
+        self.signum: int | None = None
+        self._previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+        for s in self._previous:
+            signal.signal(s, self._handle)
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.signum is not None and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        self.signum = signum
+        name = signal.Signals(signum).name
+        print(f"\n[omninet] {name}: finishing the current iteration, then saving (Ctrl-C again to abort)",
+              flush=True)
+        self.runner.request_stop(name)
+
+    def restore(self) -> None:
+        for s, h in self._previous.items():
+            signal.signal(s, h)
+
+
+def train_loop(runner: Any, cfg: TrainCfg, plan: RecipePlan | None, factory: EnvFactory, run_dir: Path | None,
+               warm_by_recipe: bool, start: int) -> int:
+    """Run the iterations of this invocation (a recipe's stages, or the preset's loop); returns the last one."""
+    if plan is None:
+        runner.learn(cfg.max_iterations, init_at_random_ep_len=cfg.init_at_random_ep_len)
+        return runner.current_learning_iteration
+    from omninet_rl.recipe_runner import run_recipe
+
+    def build_env(env_cfg: Any, stage: int) -> Any:
+        return factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device,
+                       seed=cfg.seed + 1000 * stage, cfg=env_cfg)
+
+    def recipe_warm_start(r: Any) -> None:
+        from omninet_rl.warmstart import warm_start
+
+        summary = warm_start(r)
+        if run_dir is not None:
+            save_warm_start(run_dir, r, summary)
+
+    def record(segments: list[dict]) -> None:  # after every stage, so an interrupted run keeps its timings
+        if run_dir is not None and segments:
+            text = yaml.safe_dump({"recipe": plan.recipe.name, "segments": segments}, sort_keys=False)
+            atomic_write(run_dir / "stages.yaml", lambda f: f.write(text.encode()))
+
+    run_recipe(runner, plan.recipe, plan.base, build_env, start + cfg.max_iterations, env_cfg=plan.first_env_cfg,
+               warm_start=recipe_warm_start if warm_by_recipe else None,
+               init_at_random_ep_len=cfg.init_at_random_ep_len, on_segment=record)
+    return runner.current_learning_iteration - 1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -466,7 +507,7 @@ class RecipePlan:
 def plan_recipe(cfg: TrainCfg, flags: dict[str, Any], resume: Path | None) -> RecipePlan:
     """The recipe this run follows: on a resume the one stored in the checkpoint (its whole state), else the declared
     ``cfg.recipe``; the env flags given override the recipe's starting options."""
-    from omninet_gym.recipe import Recipe, env_cfg_at
+    from omninet_gym.recipe import Recipe, env_cfg_at, ineffective_deltas
     from omninet_gym.recipes import get_recipe
     from omninet_gym.registry import make_env_cfg
 
@@ -484,6 +525,13 @@ def plan_recipe(cfg: TrainCfg, flags: dict[str, Any], resume: Path | None) -> Re
                       "the declared one: continuing the checkpoint's", flush=True)
         start = int(loaded["iter"]) + 1
     base = make_env_cfg(cfg.task, cfg.robot, **{**recipe.env_options, **flags})
+    try:
+        check_algorithm_deltas(recipe)
+    except ValueError as e:
+        raise SystemExit(f"error: {e}") from None
+    idle = ineffective_deltas(recipe, base)
+    if idle:
+        raise SystemExit(f"error: recipe {recipe.name}: stage deltas that change nothing: {'; '.join(idle)}")
     return RecipePlan(recipe, base, env_cfg_at(recipe, base, start, cfg.num_steps_per_env))
 
 

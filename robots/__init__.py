@@ -2,7 +2,7 @@
 
 from .aliengo import ALIENGO
 from .go2 import GO2
-from .spec import FOOT_NAMES, JOINT_NAMES, LEGS, MOTORS, SDK_ORDER, OmniSchedule, RobotSpec, check_motor
+from .spec import FOOT_NAMES, JOINT_NAMES, LEGS, MOTORS, SDK_ORDER, RobotSpec, check_motor
 
 ROBOTS: dict[str, RobotSpec] = {"go2": GO2, "aliengo": ALIENGO}
 """All robots by name."""
@@ -17,4 +17,4 @@ def get_robot(name: str) -> RobotSpec:
 
 
 __all__ = ["ALIENGO", "FOOT_NAMES", "GO2", "JOINT_NAMES", "LEGS", "MOTORS", "ROBOTS", "SDK_ORDER",
-           "OmniSchedule", "RobotSpec", "check_motor", "get_robot"]
+           "RobotSpec", "check_motor", "get_robot"]

@@ -5,8 +5,8 @@ actuators, of actions and of every 12-vector in observations, rewards and export
 written in that order (``robots/make_models.py``); ``omninet_gym.sim`` checks it when it loads a model.
 
 Numbers that are physical facts of the model (masses, joint ranges, torque limits) live in the MJCF and
-are read from the compiled model; this spec only holds what the controller layer chooses on top of it, and the
-robot's training schedule.
+are read from the compiled model; this spec only holds what the controller layer chooses on top of it (gains,
+poses, the motor models) and deployment facts. How a robot is trained is its recipe (``omninet_gym.recipes``).
 """
 
 from __future__ import annotations
@@ -62,69 +62,6 @@ SDK_ORDER: tuple[int, ...] = (3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8)
 
 
 @dataclasses.dataclass(frozen=True)
-class OmniSchedule:
-    """Learning iterations at which the ``omni`` training chain (``python train.py --task jump --preset omni``,
-    docs/training.md) changes stage on a robot. The chain's structure is the same on every robot; only these
-    iterations differ (on the Aliengo the Go2's stage 2 lost the forward and turning jumps, docs/training.md)."""
-
-    tracking: int = 1000
-    """Stage 2: the tracking weights of ``flight_authors_track`` (x3 / x1.5)."""
-    progress: int = 1500
-    """Stage 3: + the progress terms and the quiet stand of ``flight_authors_progress``."""
-    low_entropy: int | None = 1500
-    """The entropy bonus drops from 0.01 to 0.0025 (None: never, also on a fine-tune past the chain's end)."""
-    quiet_stand: int | None = 2500
-    """Stage 4: the quiet-stand weight x4 (``stand_quiet`` -4.0; None: never)."""
-    stepping_stand: int | None = 2900
-    """Stage 5: the quiet-stand weight lowered to -2.0 (at -4.0 heavy robots on slippery ground slid and fell
-    standing: with their feet held down they could not step to catch themselves; None: never)."""
-    stand_starts: int | None = None
-    """Stage 6 (option; Go2: 3950, from rest only): 75 % of the episodes begin with a stand of 0.4-2 s and then a
-    jump command (``omninet_gym.tasks.STAND_START_PROBABILITY``), the jump from a standing start that every
-    evaluation trial and every user's robot begins with (docs/training.md, "First jumps from a stand")."""
-    stand_starts_end: int | None = None
-    """Stage 7 (option, off on every robot): stand starts off again."""
-    fall_penalty: int | None = None
-    """Stage 8 (option; Go2: 3600-3799): a termination penalty (the ``fall`` reward at
-    ``omninet_gym.tasks.FALL_PENALTY``) from this iteration on."""
-    fall_penalty_end: int | None = None
-    """Stage 8 ends (option): the ``fall`` reward back to weight 0 from this iteration on (the penalty made the
-    stand bob; docs/training.md, "Starts at rest in the stand")."""
-    tuck: int | None = None
-    """Stage 9 (option; Go2: 3150): the per-jump tuck bonus (the ``flight_tuck`` reward at
-    ``omninet_gym.tasks.TUCK_WEIGHT``) from this iteration on."""
-    stand_poses: int | None = None
-    """Stage 10 (option; Go2: 3400): from this iteration on, ``omninet_gym.tasks.STAND_POSE_FRACTION`` of
-    the resets start at rest in the robot's stand (``DomainRandCfg.stand_pose_start_fraction``)."""
-    stand_starts_at_rest: bool = False
-    """Option (Go2: on): stage 6 draws its stand starts only among stage 10's starts at rest in the
-    stand (``CommandsCfg.stand_starts_at_rest_only``), so a stand command after a spawn keeps meaning a stand."""
-    estimator_refit: int | None = None
-    """Option (off on every robot): from this iteration on only the height estimator learns, the policy frozen
-    (``AlgorithmCfg.estimator_refit_from``)."""
-    estimator_refit_end: int | None = None
-    """The refit ends: PPO again from this iteration on (``AlgorithmCfg.estimator_refit_to``)."""
-    total: int = 3150
-    """Iterations of the whole chain (``--resume`` without ``--max-iterations`` runs what is left)."""
-
-    def __post_init__(self) -> None:
-        later = [v for v in (self.low_entropy, self.quiet_stand, self.stepping_stand, self.stand_starts,
-                             self.stand_starts_end, self.fall_penalty, self.fall_penalty_end, self.tuck, self.stand_poses,
-                             self.estimator_refit, self.estimator_refit_end) if v is not None]
-        for name in ("stand_starts", "fall_penalty", "estimator_refit"):  # an option's end needs its start before it
-            start, end = getattr(self, name), getattr(self, f"{name}_end")
-            if end is not None and (start is None or end <= start):
-                raise ValueError(f"OmniSchedule: {name}_end needs {name} before it, got {self}")
-        if self.stand_starts_at_rest and (self.stand_starts is None or self.stand_poses is None):
-            raise ValueError(f"OmniSchedule: stand_starts_at_rest needs stand_starts and stand_poses, got {self}")
-        stands = [v for v in (self.progress, self.quiet_stand, self.stepping_stand) if v is not None]
-        if not 0 <= self.tracking <= self.progress < self.total or any(v < 0 for v in later) \
-                or stands != sorted(stands):
-            raise ValueError("OmniSchedule: need 0 <= tracking <= progress <= quiet_stand <= stepping_stand (where "
-                             f"set), progress < total and the later stages >= 0 or None, got {self}")
-
-
-@dataclasses.dataclass(frozen=True)
 class RobotSpec:
     """A quadruped as the env and the learner see it."""
 
@@ -156,8 +93,6 @@ class RobotSpec:
     stand_joint_pos: tuple[float, ...] | None = None
     """Joint angles (12, policy order) of the straight-legged stand the jump policy holds on a stand command: where
     ``DomainRandCfg.stand_pose_start_fraction`` starts episodes (None: that option is refused)."""
-    omni_schedule: OmniSchedule = OmniSchedule()
-    """Stage iterations of the ``omni`` training chain on this robot."""
     motors: tuple[str, ...] = ("dcmotor", "ideal")
     """Motor models this robot has an MJCF for (``MOTORS``): ``unitree`` only where the vendor publishes a curve."""
     default_motor: str = "dcmotor"

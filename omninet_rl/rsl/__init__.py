@@ -12,7 +12,7 @@ Design and its checks against rsl-rl-lib 5.5.1: ``docs/learner.md`` and ``docs/s
 
 from .actor import EstimatorActorModel
 from .ppo import PPO_UPDATE_SHA256, RSL_RL_VERSION, EstimatorPPO, upstream_update_hash
-from .runner import OmniNetRunner, build_actor, load_actor, load_policy, make_metadata
+from .runner import OmniNetRunner, TrainingInterrupted, build_actor, load_actor, load_policy, make_metadata
 from .vecenv import OmniNetVecEnv
 
 __all__ = [
@@ -22,6 +22,7 @@ __all__ = [
     "EstimatorPPO",
     "OmniNetRunner",
     "OmniNetVecEnv",
+    "TrainingInterrupted",
     "build_actor",
     "load_actor",
     "load_policy",

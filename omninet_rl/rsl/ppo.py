@@ -13,7 +13,6 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.models import MLPModel
 from torch import nn
 
-from ..config import check_refit
 from .actor import EstimatorActorModel
 
 RSL_RL_VERSION = "5.5.1"
@@ -44,10 +43,7 @@ class EstimatorPPO(PPO):
     actor: EstimatorActorModel
 
     def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
-                 fused_optimizer: bool = False, entropy_coef_stages: Any = (), rollout_mixed_precision: bool = False,
-                 estimator_refit_from: int | None = None, estimator_refit_to: int | None = None,
-                 estimator_refit_lr: float = 1.0e-3,
-                 **kwargs: Any) -> None:
+                 fused_optimizer: bool = False, rollout_mixed_precision: bool = False, **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
         if kwargs.get("rnd_cfg"):
@@ -60,7 +56,6 @@ class EstimatorPPO(PPO):
             raise ValueError("EstimatorPPO supports feed-forward models only")
         if not 0.0 <= estimator_beta <= 1.0:
             raise ValueError(f"estimator_beta must be in [0, 1], got {estimator_beta}")
-        check_refit(estimator_refit_from, estimator_refit_to, estimator_refit_lr)
         if upstream_update_hash() != PPO_UPDATE_SHA256:
             warnings.warn(
                 f"rsl-rl PPO.update differs from {RSL_RL_VERSION} (hash {upstream_update_hash()}); "
@@ -74,18 +69,7 @@ class EstimatorPPO(PPO):
             self.optimizer = torch.optim.Adam(params, lr=self.learning_rate, fused=True)
         self.critic_warmup_updates = 0
         """Updates left that train only the value function (a critic fitted to a policy loaded without one)."""
-        self.entropy_coef_stages = sorted((int(it), float(c)) for it, c in entropy_coef_stages)
-        """(learning iteration, entropy weight from it on); the runner keeps :attr:`iteration` current."""
-        self.base_entropy_coef = float(self.entropy_coef)
         self.rollout_mixed_precision = bool(rollout_mixed_precision)
-        self.iteration = 0
-        """Learning iteration of the next :meth:`update` (set by the runner, advanced by every update)."""
-        self.estimator_refit_from = estimator_refit_from
-        """From this learning iteration on only the estimator learns (:meth:`refit_estimator`); None: never."""
-        self.estimator_refit_to = estimator_refit_to
-        """First learning iteration after the refit (PPO again; None: the refit lasts to the end)."""
-        self.estimator_refit_lr = float(estimator_refit_lr)
-        self._refit_optimizer: torch.optim.Optimizer | None = None
 
     def act(self, obs: Any) -> torch.Tensor:
         """rsl-rl's ``act``, under bf16 autocast with ``rollout_mixed_precision`` (what it stores is fp32)."""
@@ -99,14 +83,6 @@ class EstimatorPPO(PPO):
         t.actions_log_prob = t.actions_log_prob.float()  # type: ignore[union-attr]
         t.distribution_params = tuple(p.float() for p in t.distribution_params)  # type: ignore[union-attr]
         return t.actions  # type: ignore[return-value]
-
-    def scheduled_entropy_coef(self, iteration: int) -> float:
-        """The entropy weight ``entropy_coef_stages`` gives at ``iteration`` (the configured one before them)."""
-        coef = self.base_entropy_coef
-        for at, value in self.entropy_coef_stages:
-            if iteration >= at:
-                coef = value
-        return coef
 
     def set_policy_std(self, std: float) -> None:
         """Set the Gaussian policy's std (every action dimension)."""
@@ -205,50 +181,9 @@ class EstimatorPPO(PPO):
             for param_group in self.optimizer.param_groups:
                 param_group["lr"] = self.learning_rate
 
-    def refitting(self) -> bool:
-        """Whether the next :meth:`update` refits the estimator alone (``estimator_refit_from`` reached)."""
-        start, end = self.estimator_refit_from, self.estimator_refit_to
-        return start is not None and self.iteration >= start and (end is None or self.iteration < end)
-
-    def refit_estimator(self) -> dict[str, float]:
-        """Epochs x mini-batches of L_reg steps on the estimator alone, with its own Adam at the fixed
-        ``estimator_refit_lr``: the policy MLP, its std, its observation normaliser and the critic stay as they
-        are, so the policy changes only through its estimates. (In the β-weighted update the estimator shares the
-        KL-adapted rate, which late in a chain is ~1e-5, too small to follow a changed flight.)"""
-        est = self.actor.estimator
-        if self._refit_optimizer is None:
-            self._refit_optimizer = torch.optim.Adam(est.parameters(), lr=self.estimator_refit_lr)
-        sums: dict[str, float] = {}
-        generator = self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)
-        for batch in generator:
-            with torch.amp.autocast(  # type: ignore[attr-defined]
-                device_type=torch.device(self.device).type, enabled=self.use_mixed_precision, dtype=torch.bfloat16
-            ):
-                reg_loss, terms = self.actor.estimator_loss(batch.observations, self.actor.estimate(batch.observations))
-            self._refit_optimizer.zero_grad()
-            reg_loss.backward()
-            if self.is_multi_gpu:
-                for param in est.parameters():
-                    if param.grad is not None:
-                        torch.distributed.all_reduce(param.grad)
-                        param.grad /= self.gpu_world_size
-            nn.utils.clip_grad_norm_(est.parameters(), self.max_grad_norm)
-            self._refit_optimizer.step()
-            stats = {"estimator": reg_loss, **{f"estimator_{k}": v for k, v in terms.items()}}
-            for key, value in zip(stats, torch.stack([v.detach().float() for v in stats.values()]).tolist()):
-                sums[key] = sums.get(key, 0.0) + value
-        self.actor.update_history_normalization(self.storage.observations.flatten(0, 1))  # the policy's stays
-        self.iteration += 1
-        self.storage.clear()
-        num_updates = self.num_learning_epochs * self.num_mini_batches
-        return {key: value / num_updates for key, value in sums.items()}
-
     def update(self) -> dict[str, float]:
         """Epochs x mini-batches of β-weighted PPO steps; returns the mean of every loss term."""
-        if self.refitting():
-            return self.refit_estimator()
         sums: dict[str, float] = {}
-        self.entropy_coef = self.scheduled_entropy_coef(self.iteration)
         generator = self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)
         for batch in generator:
             loss, stats = self.compute_loss(batch)
@@ -268,6 +203,5 @@ class EstimatorPPO(PPO):
 
         num_updates = self.num_learning_epochs * self.num_mini_batches
         self.critic_warmup_updates = max(0, self.critic_warmup_updates - 1)
-        self.iteration += 1
         self.storage.clear()
         return {key: value / num_updates for key, value in sums.items()}

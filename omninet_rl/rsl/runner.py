@@ -93,6 +93,19 @@ def load_policy(path: str | os.PathLike, device: str | torch.device = "cpu") -> 
 # ---------------------------------------------------------------------------------------------------------------
 # runner
 # ---------------------------------------------------------------------------------------------------------------
+class TrainingInterrupted(Exception):
+    """A stop was requested (:meth:`OmniNetRunner.request_stop`): the run ended after a whole iteration, whose
+    checkpoint (and export) ``path`` holds."""
+
+    def __init__(self, reason: str, iteration: int, path: str | None) -> None:
+        super().__init__(f"{reason}: stopped after iteration {iteration}")
+        self.reason, self.iteration, self.path = reason, iteration, path
+
+
+class _StopAfterIteration(Exception):
+    pass
+
+
 class OmniNetRunner(OnPolicyRunner):
     """rsl-rl ``OnPolicyRunner`` that builds the OmniNet networks and loss from a :class:`TrainCfg`.
 
@@ -110,6 +123,8 @@ class OmniNetRunner(OnPolicyRunner):
         self.metadata = make_metadata(vec_env, cfg, self.cfg, vec_env.get_observations())  # type: ignore[arg-type]
         self.export_on_save = export_on_save
         self._last_export: tuple[str, int] | None = None
+        self.stop_reason: str | None = None
+        """Set by :meth:`request_stop`: the loop ends after the iteration in progress."""
         self.add_git_repo_to_log(__file__)
 
     def _configure_multi_gpu(self) -> None:
@@ -131,17 +146,39 @@ class OmniNetRunner(OnPolicyRunner):
             torch.distributed.init_process_group(backend="gloo", rank=self.gpu_global_rank,
                                                  world_size=self.gpu_world_size)
 
+    def request_stop(self, reason: str) -> None:
+        """End :meth:`learn` after the iteration in progress, with a checkpoint and export of it (a signal handler
+        may call this); :meth:`learn` then raises :class:`TrainingInterrupted`."""
+        self.stop_reason = reason
+
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
         """rsl-rl's loop; zero iterations is a no-op (it would otherwise save a spurious checkpoint).
 
-        The TensorBoard writer is flushed at the end, also on Ctrl-C (rsl-rl never closes it).
+        After :meth:`request_stop` the loop ends once the current iteration is logged, saves it (checkpoint and
+        export) and raises :class:`TrainingInterrupted`. The TensorBoard writer is flushed at the end, also on
+        Ctrl-C (rsl-rl never closes it).
         """
         if num_learning_iterations <= 0:
             return
-        self.alg.iteration = self.current_learning_iteration  # staged hyper-parameters follow the iteration
+        log = self.logger.log
+
+        def log_then_check(*args: Any, **kwargs: Any) -> None:
+            log(*args, **kwargs)
+            if self.stop_reason is not None:
+                raise _StopAfterIteration
+
+        self.logger.log = log_then_check  # type: ignore[method-assign]
         try:
             super().learn(num_learning_iterations, init_at_random_ep_len)
+        except _StopAfterIteration:
+            it = self.current_learning_iteration
+            path = None
+            if self.logger.writer is not None and self.logger.log_dir is not None:
+                path = os.path.join(self.logger.log_dir, f"model_{it}.pt")
+                self.save(path)
+            raise TrainingInterrupted(self.stop_reason or "stop", it, path) from None
         finally:
+            self.logger.log = log  # type: ignore[method-assign]
             if self.logger.writer is not None and hasattr(self.logger.writer, "flush"):
                 self.logger.writer.flush()
 

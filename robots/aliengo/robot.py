@@ -1,6 +1,6 @@
 """Unitree Aliengo as omninet controls it (model facts are in ``aliengo.xml``)."""
 
-from ..spec import OmniSchedule, RobotSpec, leg_pose
+from ..spec import RobotSpec, leg_pose
 
 ALIENGO = RobotSpec(
     name="aliengo",
@@ -19,9 +19,7 @@ ALIENGO = RobotSpec(
     aerial_feet=((0.249, 0.136, -0.171), (-0.340, 0.136, -0.171)),
     pre_landing_feet=((0.239, 0.154, -0.305), (-0.301, 0.154, -0.299)),
     ik_hip_angle=0.06,
-    # the omni chain: stage 3 straight after iteration 449 (the Go2's stage 1 to iteration 1000 settled the Aliengo
-    # on one 0.53 m hop once the take-off assist was gone), ending at 750 at the entropy bonus 0.01 (300 more
-    # iterations at 0.0025 lost the low and the sideways jumps) and without the Go2's stage 4; docs/training.md
-    omni_schedule=OmniSchedule(tracking=450, progress=450, low_entropy=None, quiet_stand=None, stepping_stand=None,
-                               total=750),
+    # the Go2's straight-legged stand angles (thighs ~0.63, calves ~-0.89: feet under the hips), on the Aliengo's
+    # outward hips; where the recipe's stand-pose starts begin
+    stand_joint_pos=leg_pose((0.06, 0.65, -0.92), (0.06, 0.61, -0.86)),
 )

@@ -1,6 +1,6 @@
 """Unitree Go2 as omninet controls it (model facts are in ``go2.xml``)."""
 
-from ..spec import OmniSchedule, RobotSpec, leg_pose
+from ..spec import RobotSpec, leg_pose
 
 GO2 = RobotSpec(
     name="go2",
@@ -21,10 +21,6 @@ GO2 = RobotSpec(
     # the stage-5 jump policy's stand on a stand command (iteration 3149; 200 randomised robots, 1-3 s): thighs
     # 0.58-0.65, calves -0.86 to -0.96, base 0.41 m; hips at the default angle
     stand_joint_pos=leg_pose((-0.05, 0.65, -0.92), (-0.05, 0.61, -0.86)),
-    # the shipped jump policy's chain (docs/training.md): stages 1-5 to 3149, then the tuck bonus, the stand-pose
-    # starts, the fall penalty (on and off again) and stand starts from rest
-    omni_schedule=OmniSchedule(tuck=3150, stand_poses=3400, fall_penalty=3600, fall_penalty_end=3800,
-                               stand_starts=3950, stand_starts_at_rest=True, total=4101),
     # the vendor's curve (robots/make_models.py GO2_M8010) is the default; the pure line and the ideal servo stay
     motors=("unitree", "dcmotor", "ideal"),
     default_motor="unitree",

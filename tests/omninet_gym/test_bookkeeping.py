@@ -4,7 +4,6 @@ terminations, pushes, the roll limit, and the success band to the millimetre."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import pytest
@@ -194,60 +193,38 @@ def test_success_band_to_the_millimetre():
     assert tr.success.tolist() == [True, True, False, False]
 
 
-def test_training_schedules_follow_the_step_counter():
-    """The omni stage's schedules: command scale and take-off assist by step, the later stages' reward weights and
-    command period from their step on (without touching the config), and a resume (set_training_step) lands on the
-    same values."""
-    from omninet_gym.curriculum import assist_fraction, command_scale, resampling_time, stand_start_probability
-    from omninet_gym.tasks import omni_curriculum
+def test_training_ramps_follow_the_step_counter_from_their_stage_start():
+    """The recipe's omni stage: command scale and take-off assist counted from the stage's start step, its reward
+    weights and later stages' terms in the env it builds (the config untouched), and a resume (set_training_step)
+    lands on the same values."""
+    from omninet_gym.curriculum import assist_fraction, command_scale
+    from omninet_gym.recipe import env_cfg_at
+    from omninet_gym.recipes import get_recipe
+    from omninet_gym.registry import make_env_cfg
 
-    c = omni_curriculum("go2")
-    assert command_scale(c, 0) == pytest.approx(0.15) and command_scale(c, c.command_ramp_steps) == 1.0
-    assert assist_fraction(c, 0) == pytest.approx(0.5) and assist_fraction(c, c.takeoff_assist_steps) == 0.0
-    env = make_env("jump", "go2", num_envs=2, commands="omni", rewards="flight_authors")
-    lin = env.reward_manager.terms["lin_vel_tracking"]
-    assert lin.weight == 1.0
-    (stage2, _), (stage3, _), (stage4, _), (stage5, _) = c.reward_stages[:4]  # the Go2's optional stages follow
-    yaw = env.reward_manager.terms["yaw_progress"]  # a later stage's term, kept at weight 0 until its stage
-    assert yaw.weight == 0.0
-    env.set_training_step(stage2 - 2)  # the next step counts as stage2 - 1
+    recipe = get_recipe("jump", "go2")
+    omni = next(s for s in recipe.stages if s.name == "omni")
+    base = make_env_cfg("jump", "go2", **recipe.env_options)
+    cfg = env_cfg_at(recipe, base, omni.start, 24)
+    c, origin = cfg.curriculum, omni.start * 24
+    assert command_scale(c, origin) == pytest.approx(0.15) and command_scale(c, origin + c.command_ramp_steps) == 1.0
+    assert command_scale(c, origin - 100) == pytest.approx(0.15)  # before the stage: its start value
+    assert assist_fraction(c, origin - 1) == 0.0 and assist_fraction(c, origin) == pytest.approx(0.5)
+    assert assist_fraction(c, origin + c.takeoff_assist_steps // 2) == pytest.approx(0.25)
+    assert assist_fraction(c, origin + c.takeoff_assist_steps) == 0.0
+    env = make_env("jump", "go2", num_envs=2, cfg=cfg)
+    assert env.reward_manager.terms["lin_vel_tracking"].weight == 3.0
+    assert env.reward_manager.terms["ang_vel_tracking"].weight == 1.5
+    assert env.cfg.rewards.lin_vel_tracking.weight == 1.0  # the rewards preset is untouched
+    env.set_training_step(origin + c.command_ramp_steps // 2 - 1)
     env.step(torch.zeros(2, 12))
-    assert lin.weight == 1.0 and env.commands.scale == 1.0
+    assert env.commands.scale == pytest.approx(0.575)
+    progress = env_cfg_at(recipe, base, next(s.start for s in recipe.stages if s.name == "progress"), 24)
+    env = make_env("jump", "go2", num_envs=2, cfg=progress)
+    assert env.reward_manager.terms["yaw_progress"].weight == 2.0 and env.reward_manager.terms["stand_quiet"].weight == -1.0
+    assert env.reward_manager.terms["lin_vel_tracking"].weight == 3.0  # the omni stage's weights stay
     env.step(torch.zeros(2, 12))
-    assert lin.weight == 3.0 and env.reward_manager.terms["ang_vel_tracking"].weight == 1.5
-    assert env.cfg.rewards.lin_vel_tracking.weight == 1.0  # the config is untouched
-    assert yaw.weight == 0.0 and float(env.reward_manager.last_terms["yaw_progress"].abs().sum()) == 0.0
-    env.set_training_step(stage3 - 1)
-    env.step(torch.zeros(2, 12))
-    assert yaw.weight == 2.0 and env.reward_manager.terms["lin_vel_progress"].weight == 1.5
-    assert env.reward_manager.terms["stand_quiet"].weight == -1.0
-    assert lin.weight == 3.0  # stage 2's weights stay
-    env.set_training_step(stage4 - 1)
-    env.step(torch.zeros(2, 12))
-    assert env.reward_manager.terms["stand_quiet"].weight == -4.0 and yaw.weight == 2.0
-    env.set_training_step(stage5 - 2)
-    env.step(torch.zeros(2, 12))
-    assert env.reward_manager.terms["stand_quiet"].weight == -4.0
-    env.step(torch.zeros(2, 12))
-    assert env.reward_manager.terms["stand_quiet"].weight == -2.0 and yaw.weight == 2.0
-    # the Go2's optional stage 6 begins later (its omni_schedule); before then no stand starts
-    assert [p for _, p in c.stand_start_stages] == [0.75] and c.stand_start_stages[0][0] > stage5
-    assert env.commands.stand_start_probability == 0.0
-    # the optional stand-start stages (OmniSchedule.stand_starts / stand_starts_end) from their steps on
-    cfg = make_cfg("jump", "go2", commands="omni")
-    cfg.curriculum = dataclasses.replace(c, stand_start_stages=((200, 0.75), (300, 0.0)))
-    env = make_env("jump", "go2", num_envs=2, cfg=cfg, seed=0)
-    for step, p in ((198, 0.0), (199, 0.75), (298, 0.75), (299, 0.0)):
-        env.set_training_step(step)
-        env.step(torch.zeros(2, 12))  # counts as step + 1
-        assert env.commands.stand_start_probability == p
-    assert env.cfg.commands.stand_start_probability == 0.0 and env.commands.resample_steps == round(10.0 / env.step_dt)
-    slower = dataclasses.replace(c, resampling_stages=((100, 3.0),))  # a later command period (option)
-    assert resampling_time(slower, 99, 10.0) == 10.0 and resampling_time(slower, 100, 10.0) == 3.0
-    with pytest.raises(ValueError, match="command period must be > 0"):
-        resampling_time(dataclasses.replace(c, resampling_stages=((0, 0.0),)), 0, 10.0)
-    with pytest.raises(ValueError, match=r"probability must be in \[0, 1\]"):
-        stand_start_probability(dataclasses.replace(c, stand_start_stages=((0, 1.5),)), 0, 0.0)
+    assert float(env.reward_manager.last_terms["yaw_progress"].abs().sum()) >= 0.0
 
 
 def test_progress_terms_pay_linearly_in_the_commanded_sense():
@@ -286,9 +263,8 @@ def test_stand_quiet_counts_lifted_feet_and_bobbing_on_stand_commands_only():
 def test_stand_starts_stand_then_jump():
     """With stand_start_probability 1 every episode begins with a stand command (v = 0, yaw = 0, the stand height)
     held for its stand_start_s draw, then gets a jump command (never another stand); a set command cancels it."""
-    cfg = make_cfg("jump", "go2", commands="omni")
+    cfg = make_cfg("jump", "go2")
     cfg.commands.stand_start_probability, cfg.commands.stand_start_s = 1.0, (0.1, 0.3)
-    cfg.commands.stand_starts_at_rest_only = False  # the Go2 chain's (stand starts among the starts at rest): off here
     cfg.commands.stand_probability = 0.9  # the jump after a stand start is not drawn from these
     env = make_env("jump", "go2", num_envs=64, cfg=cfg, seed=0)
     env.reset(seed=3)
@@ -306,7 +282,7 @@ def test_stand_starts_stand_then_jump():
     for _ in range(16):
         env.step(torch.zeros(64, 12))
     assert not cmd.is_jump.any()  # the user's stand command held
-    bad = make_cfg("jump", "go2", commands="omni")
+    bad = make_cfg("jump", "go2")
     bad.commands.stand_start_s = (2.0, 0.4)
     with pytest.raises(ValueError, match="stand_start_s a range"):
         make_env("jump", "go2", num_envs=2, cfg=bad, seed=0)

@@ -210,7 +210,7 @@ def test_landing_starts_fall_from_above_and_only_in_their_share():
     assert h[falling].mean() > h[~falling].mean() + 0.03
 
 
-def test_stand_pose_starts_begin_at_rest_in_the_stand_and_hold_it():
+def test_stand_pose_starts_begin_at_rest_in_the_stand_and_hold_it(monkeypatch):
     """``stand_pose_start_fraction``: that share of resets starts at rest in the robot's straight-legged stand, the
     previous action the one that holds it; the other starts keep their noise; a robot without a stand pose refuses."""
     from omninet_robots import GO2
@@ -231,12 +231,11 @@ def test_stand_pose_starts_begin_at_rest_in_the_stand_and_hold_it():
     assert torch.equal(env.last_action, env.action)
     assert (env.state.base_height[stand] - 0.41).abs().max() < 0.03  # feet on the ground, not dropped
     env.close()
+    from omninet_robots import ROBOTS
+
+    monkeypatch.setitem(ROBOTS, "aliengo", dataclasses.replace(ROBOTS["aliengo"], stand_joint_pos=None))
     cfg = make_cfg("jump", "aliengo")
     cfg.randomization = dataclasses.replace(cfg.randomization, stand_pose_start_fraction=0.01)
-    with pytest.raises(ValueError, match="stand_joint_pos"):
-        make_env("jump", "aliengo", num_envs=1, cfg=cfg)
-    cfg = make_cfg("jump", "aliengo")
-    cfg.curriculum = dataclasses.replace(cfg.curriculum, stand_pose_stages=((100, 0.5),))
     with pytest.raises(ValueError, match="stand_joint_pos"):
         make_env("jump", "aliengo", num_envs=1, cfg=cfg)
     for bad in ({"stand_pose_start_fraction": 1.5}, {"stand_pose_scale": (1.1, 0.9)}):

@@ -11,7 +11,7 @@ import torch
 from omninet_gym import Phase, make_cfg, make_env
 from omninet_gym import rewards as R
 from omninet_gym.config import reward_terms
-from omninet_gym.tasks import AuthorsJumpRewardsCfg, FlightLowPoseJumpRewardsCfg, JumpRewardsCfg
+from omninet_gym.tasks import AuthorsJumpRewardsCfg, JumpRewardsCfg
 
 
 def fake_env(**over):
@@ -156,30 +156,21 @@ def test_table_one_weights():
         "action_rate": -0.01,
         "joint_acc": -2.5e-7,
     }
-    f = reward_terms(FlightLowPoseJumpRewardsCfg())
-    assert f["height_tracking"].params == {"flight_only": True} and f["joint_angle_landing"].weight == -0.02
-    assert {k: t.weight for k, t in f.items() if k != "joint_angle_landing"} == {k: v for k, v in w.items() if k != "joint_angle_landing"}
     a = {k: t.weight for k, t in reward_terms(AuthorsJumpRewardsCfg()).items()}
     assert a["height_tracking"] == 2.0 and a["successful_jump"] == 40.0 and a["joint_torque"] == -1e-6
 
 
 def test_option_presets_differ_from_table_one_only_where_documented():
-    from omninet_gym.tasks import REWARD_PRESETS, FlightAuthorsJumpRewardsCfg, FlightAuthorsPoseJumpRewardsCfg
+    from omninet_gym.tasks import REWARD_PRESETS, FlightAuthorsJumpRewardsCfg
 
-    p = {k: (t.weight, t.params) for k, t in reward_terms(JumpRewardsCfg()).items()}
-    ap = {k: (t.weight, t.params) for k, t in reward_terms(FlightAuthorsPoseJumpRewardsCfg()).items()}
-    changed = {k for k in p if ap[k] != p[k]}
-    assert changed == {"height_tracking", "joint_angle_aerial", "joint_angle_prelanding", "joint_angle_landing"}
-    assert ap["joint_angle_aerial"][0] == ap["joint_angle_prelanding"][0] == 0.0
     fa = {k: t.weight for k, t in reward_terms(FlightAuthorsJumpRewardsCfg()).items()}
+    a = {k: t.weight for k, t in reward_terms(AuthorsJumpRewardsCfg()).items()}
+    assert {k for k in a if fa[k] != a[k]} == {"feet_air_time", "stand_still"}  # the authors' two extras off
     assert fa["height_tracking"] == 2.0 and fa["successful_jump"] == 40.0
     assert fa["feet_air_time"] == fa["stand_still"] == 0.0
+    assert fa["joint_angle_aerial"] == fa["joint_angle_prelanding"] == 0.0  # not in the authors' release
     assert reward_terms(FlightAuthorsJumpRewardsCfg())["height_tracking"].params == {"flight_only": True}
-    from omninet_gym.tasks import FlightAuthorsTrackJumpRewardsCfg
-
-    ft = {k: t.weight for k, t in reward_terms(FlightAuthorsTrackJumpRewardsCfg()).items()}
-    assert {k for k in fa if ft[k] != fa[k]} == {"lin_vel_tracking", "ang_vel_tracking"}
-    assert (ft["lin_vel_tracking"], ft["ang_vel_tracking"]) == (3.0, 1.5)
+    assert reward_terms(AuthorsJumpRewardsCfg())["height_tracking"].params == {}
     for name in REWARD_PRESETS:  # every preset builds a config
         make_cfg("trot" if name == "trot" else "jump", "go2", rewards=name)
 

@@ -204,11 +204,11 @@ def test_other_motor_model_is_refused_unless_allowed(trained, tmp_path, one_thre
     another robot; ``allow_motor_change`` (train.py --allow-motor-change) fine-tunes it with a warning."""
     _, path = trained
     ckpt = torch.load(path, weights_only=False)
-    assert ckpt["omninet"]["motor"] == "dcmotor"
+    assert ckpt["omninet"]["motor"] == "unitree"  # the Go2's default
     ckpt["omninet"]["motor"] = "ideal"
     other = tmp_path / "ideal.pt"
     atomic_torch_save(ckpt, other)
-    with pytest.raises(CheckpointMismatchError, match="motor: checkpoint has 'ideal', this run has 'dcmotor'"):
+    with pytest.raises(CheckpointMismatchError, match="motor: checkpoint has 'ideal', this run has 'unitree'"):
         make_runner(small_cfg(num_envs=4)).load(str(other))
     del ckpt["omninet"]["motor"]  # legacy checkpoint
     atomic_torch_save(ckpt, other)

@@ -43,7 +43,7 @@ def test_two_cpu_ranks_end_with_identical_weights(tmp_path):
         def factory(task, robot, num_envs, device, seed, **kw):
             return DummyOmniEnv(num_envs=num_envs, device=device, seed=seed, task=task, robot=robot)
 
-        train.main(["--device", "cpu", "--num-envs", "8", "--max-iterations", "2", "--seed", "3"],
+        train.main(["--device", "cpu", "--num-envs", "8", "--max-iterations", "2", "--seed", "3", "--recipe", "none"],
                    log_root={str(tmp_path / "logs")!r}, env_factory=factory)
     """))
     env = {**os.environ, "OMP_NUM_THREADS": "1"}

@@ -86,7 +86,7 @@ def test_deployment_json(exported):
     for key in ("robot", "task", "joint_names", "default_joint_pos", "kp", "kd", "motor", "action_scale", "control_dt",
                 "policy_obs_layout", "policy_obs_clip", "history_length", "history_reset", "estimate_layout"):
         assert key in info, key
-    assert info["kp"] == 40.0 and info["kd"] == 1.2 and info["motor"]["model"] == "dcmotor"
+    assert info["kp"] == 40.0 and info["kd"] == 1.2 and info["motor"]["model"] == "unitree"
     net = info["network"]
     assert net["inputs"] == {"policy": [-1, 46], "history": [-1, 920]}
     assert net["outputs"] == {"actions": [-1, 12], "estimates": [-1, 10]}

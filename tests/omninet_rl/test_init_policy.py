@@ -1,6 +1,5 @@
-"""Starting a run from an exported policy and the learner's stages: the actor reproduces the ONNX file, the critic
-warm-up trains only the value function, a foreign file is refused clearly, entropy stages follow the iteration and
-an estimator refit trains the estimator alone."""
+"""Starting a run from an exported policy: the actor reproduces the ONNX file, the critic warm-up trains only the
+value function, a foreign file is refused clearly."""
 
 from __future__ import annotations
 
@@ -56,21 +55,6 @@ def test_foreign_files_are_refused(tmp_path, one_thread):
         init_from_onnx(runner, bad, 0.3, 1e-4)
 
 
-def test_entropy_stages_follow_the_learning_iteration(one_thread):
-    """``AlgorithmCfg.entropy_coef_stages``: the configured weight before the first stage, each stage's from its
-    iteration on; the update uses the weight of the iteration it trains (the runner sets it, a resume included)."""
-    runner = make_runner(small_cfg(num_envs=8, entropy_coef_stages=[(3, 0.002), (5, 0.0)]))
-    alg = runner.alg
-    assert [alg.scheduled_entropy_coef(i) for i in (0, 2, 3, 4, 5, 99)] == [0.01, 0.01, 0.002, 0.002, 0.0, 0.0]
-    alg.iteration = 2
-    fill_rollout(runner)
-    alg.update()
-    assert alg.entropy_coef == 0.01 and alg.iteration == 3
-    fill_rollout(runner)
-    alg.update()
-    assert alg.entropy_coef == 0.002 and alg.iteration == 4
-
-
 def test_shipped_start_of_a_robot_without_its_own_policy_uses_another_robots(one_thread, capsys, monkeypatch):
     """``--init-policy shipped`` on a robot with no shipped policy of the task starts from another robot's (same
     observation and action layout; actions are offsets from each robot's own default pose), and says so."""
@@ -85,37 +69,3 @@ def test_shipped_start_of_a_robot_without_its_own_policy_uses_another_robots(one
     summary = start_from_policy(runner, cfg)
     assert Path(summary["init_policy"]) == SHIPPED and runner.alg.critic_warmup_updates == 3
     assert "starting from go2's" in capsys.readouterr().out
-
-
-def test_estimator_refit_trains_the_estimator_alone(one_thread):
-    """``AlgorithmCfg.estimator_refit_from``: from that iteration on an update steps only the estimator (its own
-    Adam, fixed rate), leaving the policy MLP, its std and normaliser, the critic and the PPO rate as they were;
-    bad values are refused."""
-    runner = make_runner(small_cfg(num_envs=8, estimator_refit_from=1, estimator_refit_lr=1e-3))
-    alg = runner.alg
-    fill_rollout(runner)
-    alg.update()  # iteration 0: a PPO update
-    assert alg.iteration == 1 and alg.refitting()
-    lr = alg.learning_rate
-    actor0 = {k: v.clone() for k, v in alg.actor.state_dict().items() if not k.startswith(("estimator.", "history_"))}
-    est0 = {k: v.clone() for k, v in alg.actor.estimator.state_dict().items()}
-    critic0 = {k: v.clone() for k, v in alg.critic.state_dict().items()}
-    fill_rollout(runner)
-    stats = alg.update()  # iteration 1: the refit
-    assert set(stats) == {"estimator", "estimator_com", "estimator_feet", "estimator_vel"}
-    for k, v in alg.actor.state_dict().items():
-        if k in actor0:
-            assert torch.equal(v, actor0[k]), k
-    assert all(torch.equal(v, critic0[k]) for k, v in alg.critic.state_dict().items())
-    assert any(not torch.equal(v, est0[k]) for k, v in alg.actor.estimator.state_dict().items())
-    assert alg.learning_rate == lr and alg.iteration == 2
-    runner = make_runner(small_cfg(num_envs=8, estimator_refit_from=0, estimator_refit_to=1))
-    fill_rollout(runner)
-    assert runner.alg.refitting() and set(runner.alg.update()) == {"estimator", "estimator_com", "estimator_feet",
-                                                                  "estimator_vel"}
-    fill_rollout(runner)
-    assert not runner.alg.refitting() and "surrogate" in runner.alg.update()  # the refit over: PPO again
-    for bad in ({"estimator_refit_from": -1}, {"estimator_refit_lr": 0.0}, {"estimator_refit_to": 5},
-                {"estimator_refit_from": 5, "estimator_refit_to": 5}):
-        with pytest.raises(ValueError, match="estimator_refit"):
-            small_cfg(num_envs=8, **bad).validate()

@@ -70,11 +70,23 @@ def test_presets_and_overrides(train):
     cfg = train.resolve_cfg(args)
     assert cfg.preset == "cpu" and cfg.algorithm.use_mixed_precision
     args = train.build_parser().parse_args(["--device", "cpu", "--preset", "paper", "--num-envs", "8",
-                                            "--obs-variant", "no-vel"])
+                                            "--obs-variant", "no-vel", "--recipe", "none"])
     cfg = train.resolve_cfg(args)
     assert (cfg.preset, cfg.num_envs, cfg.max_iterations, cfg.obs_variant) == ("paper", 8, 5000, "no-vel")
-    cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--preset", "omni"]))
-    assert cfg.init_policy == "shipped" and cfg.env_overrides["commands"] == "omni" and cfg.save_interval == 25
+    cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu"]))
+    assert (cfg.recipe, cfg.max_iterations, cfg.chain_total, cfg.save_interval) == ("omni", 3000, True, 25)
+    assert cfg.init_policy is None  # from nothing
+    cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--recipe", "paper"]))
+    assert (cfg.recipe, cfg.max_iterations) == ("paper", 5000)
+    cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--recipe", "none"]))
+    assert cfg.recipe is None and cfg.max_iterations == 1500
+    cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--max-iterations", "7"]))
+    assert (cfg.recipe, cfg.max_iterations, cfg.chain_total) == ("omni", 7, False)
+    assert train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--task", "trot"])).recipe is None
+    with pytest.raises(SystemExit, match="no recipe 'fast'"):
+        train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--recipe", "fast"]))
+    with pytest.raises(SystemExit, match="has no recipes"):
+        train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--task", "trot", "--recipe", "omni"]))
 
 
 def test_epochs_and_mini_batches_flags(train):
@@ -97,7 +109,8 @@ def test_run_then_resume_latest(train, tmp_path, one_thread):
         assert kw["num_envs"] == 6 and kw["device"] == "cpu"
         return env
 
-    argv = ["--task", "jump", "--num-envs", "6", "--max-iterations", "1", "--device", "cpu", "--seed", "3"]
+    argv = ["--task", "jump", "--num-envs", "6", "--max-iterations", "1", "--device", "cpu", "--seed", "3",
+            "--recipe", "none"]
     with contextlib.redirect_stdout(io.StringIO()) as out:
         run1 = train.main([*argv, "--run-name", "first"], log_root=tmp_path, env_factory=factory)
     assert run1 is not None and run1.parent == tmp_path / "jump-go2" and run1.name.endswith("_first")
@@ -137,8 +150,8 @@ def test_a_chain_preset_resumes_to_its_end(train, tmp_path, one_thread, monkeypa
     from omninet_rl import train_cli
     from omninet_rl.config import make_train_cfg
 
-    assert make_train_cfg("omni").chain_total and not make_train_cfg("cpu").chain_total
-    argv = ["--num-envs", "4", "--device", "cpu", "--seed", "3"]
+    assert not make_train_cfg("cpu").chain_total
+    argv = ["--num-envs", "4", "--device", "cpu", "--seed", "3", "--recipe", "none"]
     with contextlib.redirect_stdout(io.StringIO()):
         run1 = train.main([*argv, "--max-iterations", "2"], log_root=tmp_path, env_factory=make_dummy_env)
     assert run1 is not None
@@ -164,7 +177,7 @@ def test_preset_task_pairs(train):
     assert train.resolve_cfg(parse(["--preset", "trot", "--device", "cpu"])).task == "trot"
     assert train.resolve_cfg(parse(["--device", "cpu"])).task == "jump"
     for argv, match in ((["--preset", "trot", "--task", "jump"], "trains the trot task"),
-                        (["--preset", "omni", "--task", "trot"], "trains the jump task")):
+                        (["--recipe", "omni", "--preset", "trot"], "both define the run")):
         with pytest.raises(SystemExit, match=match):
             train.resolve_cfg(parse([*argv, "--device", "cpu"]))
 
@@ -179,7 +192,8 @@ def test_resume_errors_are_clear(train, tmp_path):
 
 @pytest.mark.parametrize(("argv", "match"), [
     (["--num-envs", "0"], "must be a positive integer"),
-    (["--max-iterations", "-3"], "must be >= 0"),
+    (["--max-iterations", "-3"], "must be a positive integer"),
+    (["--max-iterations", "0"], "must be a positive integer"),
     (["--save-interval", "0"], "must be a positive integer"),
 ])
 def test_bad_numbers_are_refused_by_the_parser(train, argv, match, capsys):
@@ -218,3 +232,73 @@ def test_console_scripts_are_installed_and_resolve():
     assert set(eps) == {"omninet-train", "omninet-play", "omninet-eval"}
     for e in eps.values():
         assert callable(e.load())
+
+
+def test_a_recipe_runs_from_nothing_and_resumes_in_the_middle(train, tmp_path, one_thread, monkeypatch):
+    """``train.py`` with the jump task's default recipe (compressed to one iteration per stage, no warm start): the
+    run goes through every stage, records them in ``stages.yaml``, stores the recipe in its checkpoints, and a
+    ``--resume`` in the middle continues at the stage it stopped in, to the recipe's end."""
+    import dataclasses
+
+    from omninet_gym import recipes
+
+    declared = recipes.RECIPES[("jump", "go2", "omni")]
+    stages = tuple(dataclasses.replace(s, start=k, warm_start=False) for k, s in enumerate(declared.stages))
+    small = dataclasses.replace(declared, stages=stages, total=len(stages) + 1)
+    monkeypatch.setitem(recipes.RECIPES, ("jump", "go2", "omni"), small)
+    built = []
+
+    def factory(**kw):
+        built.append(kw.get("cfg"))
+        return make_dummy_env(**kw)
+
+    argv = ["--task", "jump", "--num-envs", "4", "--device", "cpu", "--seed", "3"]
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        run1 = train.main([*argv, "--max-iterations", "4"], log_root=tmp_path, env_factory=factory)
+    assert run1 is not None and "recipe omni" in out.getvalue() and "stage 4/8 quiet_stand" in out.getvalue()
+    done = yaml.safe_load((run1 / "stages.yaml").read_text())["segments"]
+    assert [s["stage"] for s in done] == ["in_place", "omni", "progress", "quiet_stand"]
+    assert built[-1].terrain.type == "rough" and built[0].terrain.type == "flat"
+    assert read_checkpoint(run1 / "model_3.pt")["omninet"]["recipe"]["stages"][1]["name"] == "omni"
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        run2 = train.main([*argv, "--resume", str(run1 / "model_3.pt")], log_root=tmp_path, env_factory=factory)
+    assert run2 is not None and f"iterations 4..{small.total - 1}" in out.getvalue()
+    done = yaml.safe_load((run2 / "stages.yaml").read_text())["segments"]
+    assert [s["stage"] for s in done] == ["stepping_stand", "tuck", "stand_poses", "stand_starts"]
+    assert done[-1]["last"] == small.total - 1 and (run2 / f"model_{small.total - 1}.pt").is_file()
+    assert f"saved {run2 / f'model_{small.total - 1}.pt'}" in out.getvalue()
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_finishes_the_iteration_saves_and_exits_non_zero(train, tmp_path, one_thread, sig):
+    """SIGINT / SIGTERM during training: the iteration in progress ends, its checkpoint and export are written, the
+    final line says where, and the process exits with 128 + the signal number; --resume continues after it."""
+    import os
+    import signal
+
+    calls = {"n": 0}
+
+    def factory(**kw):
+        env = make_dummy_env(**kw)
+        step = env.step
+
+        def step_then_signal(actions):
+            calls["n"] += 1
+            if calls["n"] == 30:  # inside iteration 1 (24 steps per iteration)
+                os.kill(os.getpid(), getattr(signal, sig))
+            return step(actions)
+
+        env.step = step_then_signal
+        return env
+
+    argv = ["--task", "jump", "--num-envs", "4", "--max-iterations", "50", "--device", "cpu", "--recipe", "none",
+            "--save-interval", "100"]
+    with contextlib.redirect_stdout(io.StringIO()) as out, pytest.raises(SystemExit) as stop:
+        train.main(argv, log_root=tmp_path, env_factory=factory)
+    assert stop.value.code == 128 + int(getattr(signal, sig))
+    run = next((tmp_path / "jump-go2").iterdir())
+    assert [p.name for p in list_checkpoints(run)] == ["model_0.pt", "model_1.pt"]
+    assert (run / "exported" / "policy.onnx").is_file()
+    text = out.getvalue()
+    assert f"{sig}: stopped after iteration 1: saved {run / 'model_1.pt'}" in text and "--resume" in text
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handlers are restored

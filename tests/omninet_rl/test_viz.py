@@ -92,7 +92,8 @@ def test_video_cameras_keep_a_jump_visible():
     import numpy as np
     import pytest
 
-    from omninet_rl.video import LOOKAT_HEIGHT, VideoError, place_camera
+    from omninet_gym.render import LOOKAT_HEIGHT, place_camera
+    from omninet_rl.video import VideoError
 
     cam = mujoco.MjvCamera()
     for kind in ("side", "front"):

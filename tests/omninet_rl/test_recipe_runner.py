@@ -1,0 +1,86 @@
+"""Running a recipe: every declared recipe's stages on the dummy env (compressed to one iteration each), the
+algorithm deltas on the running PPO, the recipe in the checkpoint, and a resume in the middle of a recipe."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+
+import pytest
+
+from omninet_gym.recipe import Recipe, Stage
+from omninet_gym.recipes import RECIPES
+from omninet_gym.registry import make_env_cfg
+from omninet_rl.checkpoints import read_checkpoint
+from omninet_rl.recipe_runner import RECIPE_KEY, apply_algorithm, check_algorithm_deltas, run_recipe
+
+from .dummy_env import make_dummy_env
+from .helpers import make_runner, one_thread, small_cfg
+
+__all__ = ["one_thread"]
+
+
+def compressed(recipe: Recipe) -> Recipe:
+    """The recipe with stage k starting at iteration k (same deltas), no warm start."""
+    stages = tuple(dataclasses.replace(s, start=k, warm_start=False) for k, s in enumerate(recipe.stages))
+    return dataclasses.replace(recipe, stages=stages, total=len(stages) + 1)
+
+
+def _run(recipe: Recipe, tmp_path, end: int, runner=None):
+    cfg = small_cfg(num_envs=8, robot=recipe.robot)
+    runner = runner or make_runner(cfg, log_dir=tmp_path)
+    runner.metadata[RECIPE_KEY] = recipe.to_dict()
+    built: list[tuple[int, object]] = []
+
+    def build(env_cfg, stage):
+        built.append((stage, env_cfg))
+        return make_dummy_env(num_envs=8, robot=recipe.robot, cfg=env_cfg)
+
+    base = make_env_cfg(recipe.task, recipe.robot, **recipe.env_options)
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        segments = run_recipe(runner, recipe, base, build, end, init_at_random_ep_len=False)
+    return runner, segments, built, out.getvalue()
+
+
+@pytest.mark.parametrize("key", sorted(RECIPES), ids=lambda k: "-".join(k))
+def test_every_declared_recipe_runs_stage_by_stage(key, tmp_path, one_thread):
+    recipe = compressed(RECIPES[key])
+    runner, segments, built, out = _run(recipe, tmp_path, recipe.total)
+    assert [s["stage"] for s in segments] == [s.name for s in recipe.stages]
+    assert segments[-1]["last"] == recipe.total - 1 and runner.current_learning_iteration == recipe.total
+    assert [i for i, _ in built] == list(range(len(recipe.stages)))  # one env per stage (each changes the env)
+    assert f"stage {len(recipe.stages)}/{len(recipe.stages)}" in out
+    ckpt = read_checkpoint(tmp_path / f"model_{recipe.total - 1}.pt")
+    assert Recipe.from_dict(ckpt["omninet"][RECIPE_KEY]) == recipe
+    for name, value in recipe.algorithm_at(recipe.total).items():
+        if name == "entropy_coef":
+            assert runner.alg.entropy_coef == value
+
+
+def test_a_resume_in_the_middle_continues_the_recipe(tmp_path, one_thread):
+    recipe = compressed(RECIPES[("jump", "go2", "omni")])
+    runner, segments, _, _ = _run(recipe, tmp_path / "a", 3)
+    assert runner.current_learning_iteration == 3 and [s["stage"] for s in segments] == ["in_place", "omni", "progress"]
+    fresh = make_runner(small_cfg(num_envs=8), log_dir=tmp_path / "b")
+    fresh.load(str(tmp_path / "a" / "model_2.pt"))
+    assert fresh.current_learning_iteration == 3
+    fresh, segments, built, _ = _run(recipe, tmp_path / "b", recipe.total, runner=fresh)
+    assert segments[0]["stage"] == "quiet_stand" and built[0][0] == 3
+    assert fresh.alg.entropy_coef == 0.0025  # the progress stage's, re-applied on the resume
+
+
+def test_algorithm_deltas_are_checked_and_applied():
+    bad = Recipe(name="t", task="jump", robot="go2", total=4,
+                 stages=(Stage("a", 0, why="x"), Stage("b", 2, why="x", algorithm={"entropy": 0.1})))
+    with pytest.raises(ValueError, match="AlgorithmCfg has no field 'entropy'"):
+        check_algorithm_deltas(bad)
+    frozen = dataclasses.replace(bad, stages=(bad.stages[0], Stage("b", 2, why="x", algorithm={"num_mini_batches": 2})))
+    with pytest.raises(ValueError, match="cannot change during a run"):
+        check_algorithm_deltas(frozen)
+    runner = make_runner(small_cfg(num_envs=8))
+    lr = runner.alg.learning_rate
+    apply_algorithm(runner.alg, {"learning_rate": 5e-4, "entropy_coef": 0.002, "desired_kl": 0.02}, at_stage_start=False)
+    assert runner.alg.learning_rate == lr and runner.alg.entropy_coef == 0.002 and runner.alg.desired_kl == 0.02
+    apply_algorithm(runner.alg, {"learning_rate": 5e-4}, at_stage_start=True)
+    assert runner.alg.learning_rate == 5e-4
