@@ -244,11 +244,23 @@ def _paper(robot: str) -> TrainCfg:
     return TrainCfg(preset="paper", num_envs=4096, max_iterations=5000)
 
 
+def native_bf16() -> bool:
+    """Whether this CPU computes bf16 matmuls natively (AVX-512 BF16 or AMX): there bf16 autocast roughly halves a
+    PPO update; elsewhere (AVX2 only) it is emulated and many times slower than fp32 (docs/benchmarks.md)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            flags = next((line for line in f if line.startswith("flags")), "").split()
+    except OSError:
+        return False
+    return "avx512_bf16" in flags or "amx_bf16" in flags
+
+
 def _cpu(robot: str) -> TrainCfg:
     # Sized for a 2-core CPU; numbers and reasoning in docs/learner.md ("presets").
-    # 1024 envs x 24 steps = 24 576 samples/iteration, mini-batches of 6 144, bf16 autocast for the update.
+    # 1024 envs x 24 steps = 24 576 samples/iteration, mini-batches of 6 144; bf16 autocast for the update where the
+    # CPU has native bf16, fp32 elsewhere.
     cfg = TrainCfg(preset="cpu", num_envs=1024, max_iterations=1500, device="cpu")
-    cfg.algorithm.use_mixed_precision = True
+    cfg.algorithm.use_mixed_precision = native_bf16()
     return cfg
 
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from omninet_rl.config import TrainCfg, make_train_cfg
+from omninet_rl.config import TrainCfg, make_train_cfg, native_bf16
 
 
 def test_presets():
     paper, cpu = make_train_cfg("paper"), make_train_cfg("cpu")
     assert (paper.num_envs, paper.max_iterations, paper.algorithm.use_mixed_precision) == (4096, 5000, False)
-    assert (cpu.num_envs, cpu.algorithm.use_mixed_precision) == (1024, True)
+    assert (cpu.num_envs, cpu.algorithm.use_mixed_precision) == (1024, native_bf16())  # bf16 only where native
     assert paper.algorithm.estimator_beta == 0.5 and paper.num_steps_per_env == 24
     assert make_train_cfg("cpu", num_envs=64, seed=None).num_envs == 64  # None keeps the preset value
     trot = make_train_cfg("trot")

@@ -68,7 +68,9 @@ def test_torchrun_on_cpu_keeps_cpu_and_rejects_bad_devices_and_ranks(train):
 def test_presets_and_overrides(train):
     args = train.build_parser().parse_args(["--device", "cpu"])
     cfg = train.resolve_cfg(args)
-    assert cfg.preset == "cpu" and cfg.algorithm.use_mixed_precision
+    from omninet_rl.config import native_bf16
+
+    assert cfg.preset == "cpu" and cfg.algorithm.use_mixed_precision == native_bf16()
     args = train.build_parser().parse_args(["--device", "cpu", "--preset", "paper", "--num-envs", "8",
                                             "--obs-variant", "no-vel", "--recipe", "none"])
     cfg = train.resolve_cfg(args)
