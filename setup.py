@@ -46,7 +46,9 @@ setup(
         ],
     },
     extras_require={
-        "test": ["pytest>=8", "ruff>=0.6", "pyright[nodejs]==1.1.390"],
+        "test": ["pytest>=8"],
+        # linters CI runs before the tests (pyright[nodejs] brings its own Node.js, about 200 MB)
+        "dev": ["ruff>=0.6", "pyright[nodejs]==1.1.390"],
         "video": ["imageio>=2.31", "imageio-ffmpeg>=0.5"],
         # MuJoCo Warp backend (GPU; also runs on Warp's CPU device for tests); versions pinned together
         "warp": ["mujoco-warp==4.0.0", "warp-lang==1.19.0", "mujoco==4.0.0"],

@@ -29,6 +29,7 @@ from .randomization import DomainRandomizer
 from .rewards import RewardManager
 from .robot_state import RobotState
 from .sim import make_backend
+from .sim.memory import check_num_envs
 from .terminations import TerminationManager
 from .terrain import prepare_terrain
 from .torch_utils import normalize_device, single_threaded
@@ -40,15 +41,22 @@ OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_
 class OmniJumpEnv(gym.Env):
     """N quadrupeds jumping (or trotting) to commands, stepped together."""
 
-    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012
 
     @single_threaded
-    def __init__(self, cfg: EnvCfg, num_envs: int = 1, device: str | torch.device = "cpu", seed: int | None = 0):
+    def __init__(self, cfg: EnvCfg, num_envs: int = 1, device: str | torch.device = "cpu", seed: int | None = 0,
+                 render_mode: str | None = None):
         if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive int, got {num_envs!r}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self._renderer: Any = None
+        self._closed = False
         self.cfg = cfg
         self.num_envs = num_envs
         self.device = normalize_device(device)
+        check_num_envs(num_envs, cfg.backend, self.device)
         # gymnasium convention: no seed -> a random one, recorded so the run can be repeated
         self.seed = int(np.random.SeedSequence().entropy) % 2**31 if seed is None else int(seed)  # type: ignore[arg-type]
         self.robot = get_robot(cfg.robot)
@@ -110,9 +118,13 @@ class OmniJumpEnv(gym.Env):
         self._reset_idx(torch.arange(n, device=dev))
         self._obs = self._compute_observations()
 
-        # gymnasium spaces (per env)
+        # gymnasium spaces: one robot (single_*) and the batch; actions are unbounded offsets (clipped at
+        # +-actions.clip, then to the joint limits), observations float32 groups
         self.single_action_space = gym.spaces.Box(-np.inf, np.inf, (12,), np.float32)
         self.action_space = gym.spaces.Box(-np.inf, np.inf, (n, 12), np.float32)
+        self.single_observation_space = gym.spaces.Dict(
+            {k: gym.spaces.Box(-np.inf, np.inf, (v.shape[-1],), np.float32) for k, v in self._obs.items()}
+        )
         self.observation_space = gym.spaces.Dict(
             {k: gym.spaces.Box(-np.inf, np.inf, (n, v.shape[-1]), np.float32) for k, v in self._obs.items()}
         )
@@ -146,6 +158,7 @@ class OmniJumpEnv(gym.Env):
     @single_threaded
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[TensorDict, dict]:
         """Reset every env (optionally reseeding); returns (obs, extras)."""
+        self._check_open()
         if seed is not None:
             self.gen.manual_seed(int(seed))
         self._reset_idx(torch.arange(self.num_envs, device=self.device))
@@ -159,7 +172,9 @@ class OmniJumpEnv(gym.Env):
 
     @single_threaded
     def step(self, action: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, torch.Tensor, dict]:
-        """Apply actions (N, 12) for one policy step; reset finished envs; return the 5-tuple."""
+        """Apply actions (N, 12) — a torch tensor, or a numpy array (converted) — for one policy step; reset finished
+        envs; return the 5-tuple."""
+        self._check_open()
         action = self._check_action(action)
         c = self.cfg
         self.last_action = self.action
@@ -237,15 +252,38 @@ class OmniJumpEnv(gym.Env):
         self.common_step_counter = int(step)
         self.commands.scale = command_scale(self.cfg.curriculum, self.common_step_counter)
 
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """``render_mode="rgb_array"``: an RGB frame (480, 640, 3) of robot 0 (``omninet_gym.render``; needs an
+        offscreen GL backend, ``MUJOCO_GL=egl`` or ``osmesa``); None without a render mode."""
+        self._check_open()
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from .render import FrameRenderer
+
+            self._renderer = FrameRenderer(self.model)
+        return self._renderer.render(self.state, 0)
+
     def close(self) -> None:
+        """Release the simulation backend (and renderer); later ``step`` / ``reset`` calls raise."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._renderer is not None:
+            self._renderer.close()
         self.backend.close()
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("this env is closed (env.close() released its simulation); make a new one")
 
     # -- internals -----------------------------------------------------------------------------------------
     def _check_action(self, action: Any) -> torch.Tensor:
+        if isinstance(action, np.ndarray):
+            action = torch.as_tensor(action, dtype=torch.float32, device=self.device)
         if not isinstance(action, torch.Tensor):
-            raise ValueError(
-                f"actions must be a torch.Tensor of shape ({self.num_envs}, 12), got {type(action).__name__}"
-            )
+            raise ValueError(f"actions must be a torch.Tensor or numpy array of shape ({self.num_envs}, 12), got "
+                             f"{type(action).__name__}")
         if action.shape != (self.num_envs, 12):
             raise ValueError(f"actions must have shape ({self.num_envs}, 12), got {tuple(action.shape)}")
         if not action.dtype.is_floating_point:

@@ -19,7 +19,7 @@ TASK_IDS: dict[str, tuple[str, str, bool]] = {
 """Registered ids -> (task, robot, play variant)."""
 
 _MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards", "estimator_xy", "terminations",
-                "commands", "motor")
+                "commands", "motor", "render_mode")
 
 
 def task_id(task: str, robot: str, play: bool = False) -> str:
@@ -85,6 +85,7 @@ def make_env(
     terminations: str | None = None,
     commands: str | None = None,
     motor: str | None = None,
+    render_mode: str | None = None,
     **unknown: Any,
 ) -> OmniJumpEnv:
     """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain``, ``rewards``,
@@ -98,7 +99,7 @@ def make_env(
         raise ValueError("pass either cfg or rewards/commands, not both")
     cfg = override_cfg(cfg, backend=backend, terrain=terrain, estimator_xy=estimator_xy, terminations=terminations,
                        motor=motor)
-    return OmniJumpEnv(cfg, num_envs=num_envs, device=device, seed=seed)
+    return OmniJumpEnv(cfg, num_envs=num_envs, device=device, seed=seed, render_mode=render_mode)
 
 
 def register_all() -> None:
@@ -109,6 +110,7 @@ def register_all() -> None:
         gym.register(
             id=env_id,
             entry_point="omninet_gym.registry:make_env",
+            vector_entry_point="omninet_gym.wrappers:make_vec_env",
             kwargs={"task": task, "robot": robot, "play": play},
             disable_env_checker=True,
             order_enforce=False,

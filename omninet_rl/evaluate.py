@@ -52,7 +52,7 @@ from .metrics import (
     torque_limits,
     trial_metrics,
 )
-from .policy import Agent, PolicyError, find_shipped, load_agent, require_compatible, trained_ranges
+from .policy import Agent, PolicyError, find_shipped, load_agent, motor_for, require_compatible, trained_ranges
 from .report import fmt_summary, markdown_report
 from .rollout import rollout
 from .trace import Trace
@@ -80,8 +80,8 @@ class EvalCfg:
     device: str = "cpu"
     """Torch device of the evaluation env (policies run on the CPU; observations and actions are moved)."""
     motor: str | None = None
-    """Motor model of the evaluation env (``omninet_robots.MOTORS``; None: the robot's default); a policy may be
-    scored on another than its own."""
+    """Motor model of the evaluation env (``omninet_robots.MOTORS``; None: the one the policy was trained on, the
+    robot's default for an agent without a contract); a policy may be scored on another than its own."""
     terminations: str = "paper"
     """Contact set that ends a trial as a fall: ``paper`` (trunk, hip, thigh, calf) or ``authors`` (no calf)."""
     controller: bool = False
@@ -132,8 +132,8 @@ def open_trials(agent: Agent, task: str, robot: str, cfg: EvalCfg, env_seed: int
     from omninet_gym import make_env
 
     env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed, device=cfg.device,
-                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations, cfg.motor,
-                                    cfg.roughness))
+                   cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations,
+                                    motor_for(agent, cfg.motor), cfg.roughness))
     try:
         require_compatible(agent, env.deployment_info(), task)
         if trot_agent is not None:
@@ -287,8 +287,9 @@ def add_eval_args(p: argparse.ArgumentParser) -> None:
                    help="contacts that count as a fall: paper (trunk, hip, thigh, calf; default) or authors (no calf)")
     p.add_argument("--device", default="cpu", help="torch device of the env: cpu | cuda | cuda:<i> (default cpu)")
     p.add_argument("--motor", default=None, choices=MOTORS,
-                   help="motor model of the evaluation env (default: the robot's own; Go2: unitree, the vendor's "
-                        "torque-speed curve; dcmotor: the pure motor line; ideal: full torque at any speed)")
+                   help="motor model of the evaluation env (default: the one the policy was trained on; unitree: the "
+                        "vendor's torque-speed curve, the Go2's default; dcmotor: the pure motor line; ideal: full "
+                        "torque at any speed)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNGs")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default eval/<task>-<robot>_<time>)")
 

@@ -258,7 +258,7 @@ def summarize(trials: Sequence[dict[str, float]]) -> dict[str, dict[str, float |
         n = int(vals.size)
         out[k] = {
             "mean": float(vals.mean()) if n else None,
-            "std": float(vals.std(ddof=1)) if n > 1 else (0.0 if n == 1 else None),
+            "std": float(vals.std(ddof=1)) if n > 1 else None,  # no spread from a single trial
             "n": n,
         }
     return out

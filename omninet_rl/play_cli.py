@@ -15,6 +15,7 @@ rate, apex, max speed, feet tuck, aerial time, distances, yaw, peak torques, est
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -193,11 +194,12 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
     from omninet_gym import make_cfg, make_env
     from omninet_rl.controller import ControlLoop, DirectLoop
     from omninet_rl.evaluate import CommandChecker, Trace, default_ranges, eval_env_cfg
-    from omninet_rl.policy import require_compatible, trained_ranges
+    from omninet_rl.policy import motor_for, require_compatible, trained_ranges
     from omninet_rl.rollout import rollout
 
     env = make_env(args.task, args.robot, num_envs=args.num_envs, seed=args.seed, device=args.device,
-                   cfg=eval_env_cfg(args.task, args.robot, args.terrain, randomize=False, motor=args.motor))
+                   cfg=eval_env_cfg(args.task, args.robot, args.terrain, randomize=False,
+                                    motor=motor_for(agent, args.motor)))
     try:
         info = env.deployment_info()
         require_compatible(agent, info, args.task)
@@ -356,15 +358,33 @@ def print_metrics(trace: Any, env: Any, terminations: int, controller: bool, age
             "motor_limit_share_hip", "motor_limit_share_thigh", "motor_limit_share_calf",
             "estimator_rmse_height", "estimator_rmse_feet", "estimator_rmse_vel"]
     width = max(len(METRIC_LABELS[k]) for k in keys)
+    planar = any(math.hypot(j.command[0], j.command[1]) > 1e-6 for j in jumps_all)
     for k in keys:
         s = summary[k]
         if s["mean"] is None:
-            val = "– (no jumps)" if k not in ("estimator_rmse_height", "estimator_rmse_feet", "estimator_rmse_vel") \
-                else f"– ({agent.name} has no estimator)"
+            val = "– " + missing_reason(k, len(jumps_all), planar, agent.name)
         else:
-            val = f"{s['mean']:.4f}" + (f" ± {s['std']:.4f} (n={s['n']})" if s["n"] and s["n"] > 1 else "")
+            val = f"{s['mean']:.4f}" + (f" ± {s['std']:.4f}" if s["std"] is not None else "") + f" (n={s['n']})"
+            if k == "success_rate" and not jumps_all:
+                val += " (no jumps)"
         print(f"  {METRIC_LABELS[k]:<{width}}  {val}")
+    if jumps_all:
+        print("  (n: trials with a value; ± the sample std over them. '/ limit': peak torque over the motor's nominal "
+              "peak, above 1 where the motor-strength randomisation made that robot's motor stronger)")
     return {"summary": summary, "jumps": [asdict(j) for j in jumps_all]}
+
+
+def missing_reason(key: str, num_jumps: int, planar_command: bool, agent_name: str) -> str:
+    """Why a metric has no value: no jumps, no planar velocity commanded, a single jump (no cycle), no estimator."""
+    if key.startswith("estimator_rmse"):
+        return f"({agent_name} has no estimator)"
+    if num_jumps == 0:
+        return "(no jumps)"
+    if key == "direction_error_deg" and not planar_command:
+        return "(no planar velocity commanded)"
+    if key.startswith("cycle_") or key == "direction_error_deg":
+        return "(a cycle needs a next lift-off: one jump per trial)"
+    return "(no finite value)"
 
 
 if __name__ == "__main__":

@@ -266,6 +266,15 @@ class Compatibility:
     warnings: list[str]
 
 
+def motor_for(agent: Any, motor: str | None) -> str | None:
+    """The motor model to evaluate ``agent`` on: ``motor`` if given, else the one the policy was trained on (None for
+    an agent without a deployment contract: the robot's default)."""
+    if motor is not None:
+        return motor
+    info = getattr(agent, "info", None) or {}
+    return policy_motor(info) if info else None
+
+
 def policy_motor(info: dict[str, Any]) -> str:
     """The motor model a deployment JSON names (``ideal`` for exports made before motor models were recorded)."""
     motor = info.get("motor")

@@ -247,3 +247,16 @@ def test_cli_accepts_seed_and_num_envs_as_aliases():
     assert args.eval_seed == 20000 and args.trials == 3
     args = ev.build_parser().parse_args([])
     assert args.eval_seed == 10_000 and args.trials == 5
+
+
+def test_a_single_trial_has_no_spread_and_missing_values_say_why():
+    from omninet_rl.metrics import summarize
+    from omninet_rl.play_cli import missing_reason
+
+    s = summarize([{"apex_height": 0.61, "success_rate": 1.0}])
+    assert s["apex_height"] == {"mean": 0.61, "std": None, "n": 1}  # not a std of 0 from one trial
+    assert missing_reason("apex_height", 0, False, "p") == "(no jumps)"
+    assert missing_reason("direction_error_deg", 17, False, "p") == "(no planar velocity commanded)"
+    assert "next lift-off" in missing_reason("direction_error_deg", 1, True, "p")
+    assert "next lift-off" in missing_reason("cycle_yaw_deg", 1, False, "p")
+    assert missing_reason("estimator_rmse_height", 5, True, "zero") == "(zero has no estimator)"
