@@ -26,7 +26,8 @@ def _numpy_obs(obs: Any) -> dict[str, np.ndarray]:
     return {str(k): v.detach().cpu().numpy().astype(np.float32, copy=False) for k, v in obs.items()}
 
 
-def _box_dict(space: gym.spaces.Dict) -> gym.spaces.Dict:
+def _box_dict(space: gym.spaces.Space) -> gym.spaces.Dict:
+    assert isinstance(space, gym.spaces.Dict)
     return gym.spaces.Dict({k: gym.spaces.Box(-np.inf, np.inf, s.shape, np.float32) for k, s in space.spaces.items()})
 
 

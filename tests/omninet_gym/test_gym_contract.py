@@ -33,7 +33,7 @@ def test_sampled_numpy_actions_step_and_the_spaces_describe_the_returns():
     assert reward.shape == (4,) and terminated.dtype == torch.bool and truncated.shape == (4,)
     with pytest.raises(ValueError, match="shape"):
         env.step(np.zeros((3, 12), np.float32))
-    with pytest.raises(ValueError, match="torch.Tensor or numpy array"):
+    with pytest.raises(ValueError, match=r"torch\.Tensor or numpy array"):
         env.step([[0.0] * 12] * 4)
     env.close()
 
