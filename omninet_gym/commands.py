@@ -7,6 +7,7 @@ import warnings
 import torch
 
 from .config import CommandsCfg
+from .torch_utils import format_ranges, user_stacklevel
 
 COMMAND_NAMES: tuple[str, ...] = ("lin_vel_x", "lin_vel_y", "yaw_rate", "height")
 """Columns of the command tensor."""
@@ -136,11 +137,11 @@ class CommandManager:
         clipped = torch.maximum(torch.minimum(command, r[:, 1]), r[:, 0])
         if not torch.equal(clipped, command):
             bad = [COMMAND_NAMES[i] for i in range(4) if not torch.equal(clipped[:, i], command[:, i])]
-            msg = f"commands {bad} outside the trained ranges {r.tolist()}"
+            msg = f"commands {bad} outside the trained ranges {format_ranges(COMMAND_NAMES, r.tolist())}"
             if not self.cfg.clip_out_of_range:
                 raise ValueError(msg)
             if not self._warned:
-                warnings.warn(msg + "; clipped to the ranges", stacklevel=3)
+                warnings.warn(msg + "; clipped to the ranges", stacklevel=user_stacklevel())
                 self._warned = True
         self.command[ids] = clipped
         self.stand_until[ids] = 0  # a set command replaces a pending stand start's jump

@@ -34,6 +34,24 @@ def single_threaded(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def user_stacklevel() -> int:
+    """The ``warnings.warn`` stacklevel of the first frame outside this package: a warning points at the user's
+    line, however deep inside the env (decorators included) it is raised."""
+    import os
+    import sys
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(here):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def format_ranges(names: tuple[str, ...] | list[str], ranges: list[list[float]]) -> str:
+    """``v_x [-0.2, 1], height [0.32, 0.7]``: ranges in 4 significant digits (no float32 noise)."""
+    return ", ".join(f"{n} [{lo:.4g}, {hi:.4g}]" for n, (lo, hi) in zip(names, ranges))
+
+
 def normalize_device(device: str | torch.device) -> torch.device:
     """One spelling per device: ``cpu:0`` -> ``cpu``, ``cuda`` -> ``cuda:<current>``; unavailable CUDA is refused."""
     try:

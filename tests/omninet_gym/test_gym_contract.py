@@ -96,3 +96,16 @@ def test_a_num_envs_that_cannot_fit_is_refused_up_front(monkeypatch):
     with pytest.raises(ValueError, match="at most about 3 envs fit"):
         make_env("jump", "go2", num_envs=4)
     make_env("jump", "go2", num_envs=3).close()
+
+
+def test_an_out_of_range_command_warns_once_at_the_callers_line_with_clean_ranges():
+    import warnings
+
+    env = make_env("jump", "go2", num_envs=2)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        env.set_commands(torch.tensor([2.0, 0.0, 0.0, 0.9]))
+        env.set_commands(torch.tensor([2.0, 0.0, 0.0, 0.9]))
+    assert len(caught) == 1 and caught[0].filename == __file__
+    text = str(caught[0].message)
+    assert "lin_vel_x [-0.2, 1]" in text and "height [0.32, 0.7]" in text and "0.69999" not in text
