@@ -8,6 +8,7 @@ env is its first obs of the new episode). ``omninet_rl.adapter`` turns this into
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from typing import Any
 
 import gymnasium as gym
@@ -53,6 +54,7 @@ class OmniJumpEnv(gym.Env):
         self.render_mode = render_mode
         self._renderer: Any = None
         self._closed = False
+        self._warned_non_finite = False
         self.cfg = cfg
         self.num_envs = num_envs
         self.device = normalize_device(device)
@@ -223,6 +225,12 @@ class OmniJumpEnv(gym.Env):
         n_div = int(diverged.sum())
         self.num_divergences += n_div
         log["Episode_Termination/sim_diverged"] = float(n_div)
+        n_bad = int(self.reward_manager.last_non_finite)
+        log["Rewards/non_finite"] = float(n_bad)
+        if n_bad and not self._warned_non_finite:
+            self._warned_non_finite = True
+            warnings.warn(f"{n_bad} non-finite reward-term values this step, counted as 0 (per term so far: "
+                          f"{self.reward_manager.non_finite}); logged as Rewards/non_finite", stacklevel=2)
         if self._has_schedules:
             log["Curriculum/command_scale"] = self.commands.scale
             log["Curriculum/takeoff_assist"] = assist_fraction(c.curriculum, self.common_step_counter)

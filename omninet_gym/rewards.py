@@ -193,18 +193,34 @@ class RewardManager:
             self.terms[name] = RewardTerm(func, 0.0)
         self.step_dt = step_dt
         self.episode_sums = {k: torch.zeros(num_envs, device=device) for k in self.terms}
+        self._bad_per_term = {k: torch.zeros((), dtype=torch.long, device=device) for k in self.terms}
+        self.last_non_finite = torch.zeros((), dtype=torch.long, device=device)
+        """Non-finite term values of the last :meth:`compute` (each counted as 0 in the reward)."""
         self.last_terms: dict[str, torch.Tensor] = {}
 
     def compute(self, env: OmniJumpEnv) -> torch.Tensor:
-        """Total reward (N,), sum of weight * term * dt; non-finite terms count as 0."""
+        """Total reward (N,), sum of weight * term * dt. A non-finite term value counts as 0 and is counted:
+        :attr:`non_finite` (per term, since construction) and :attr:`last_non_finite` (this step's total)."""
         total = torch.zeros(env.num_envs, device=env.device)
+        bad = torch.zeros((), dtype=torch.long, device=env.device)
         for name, t in self.terms.items():
-            value = torch.nan_to_num(t.func(env, **t.params), nan=0.0, posinf=0.0, neginf=0.0)
+            raw = t.func(env, **t.params)
+            finite = torch.isfinite(raw)
+            n_bad = (~finite).sum()
+            self._bad_per_term[name] += n_bad
+            bad = bad + n_bad
+            value = torch.where(finite, raw, torch.zeros_like(raw))
             value = value * (t.weight * self.step_dt)
             self.last_terms[name] = value
             self.episode_sums[name] += value
             total += value
+        self.last_non_finite = bad
         return total
+
+    @property
+    def non_finite(self) -> dict[str, int]:
+        """Non-finite values per term since construction (terms with none left out)."""
+        return {k: int(v) for k, v in self._bad_per_term.items() if int(v)}
 
     def set_weights(self, weights: dict[str, float]) -> None:
         """Change the weights of active terms (a training stage); unknown or inactive names raise."""

@@ -207,3 +207,28 @@ def test_terms_finite_in_env(task):
     for name, t in env.reward_manager.terms.items():
         v = t.func(env, **t.params)
         assert v.shape == (4,) and torch.isfinite(v).all(), name
+
+
+def test_non_finite_reward_terms_are_counted_logged_and_warned_not_hidden():
+    """A term that returns NaN for one env: that value counts as 0 in the reward, the step's log carries
+    ``Rewards/non_finite``, the manager counts it per term, and the env warns once."""
+    import dataclasses
+    import warnings
+
+    env = make_env("jump", "go2", num_envs=3, rewards="paper")
+    m = env.reward_manager
+    orig = m.terms["orientation"].func
+
+    def half_broken(e, **kw):
+        v = orig(e, **kw).clone()
+        v[1] = float("nan")
+        return v
+
+    m.terms["orientation"] = dataclasses.replace(m.terms["orientation"], func=half_broken)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _, rew, _, _, extras = env.step(torch.zeros(3, 12))
+        env.step(torch.zeros(3, 12))
+    assert torch.isfinite(rew).all() and extras["log"]["Rewards/non_finite"] == 1.0
+    assert m.non_finite == {"orientation": 2}
+    assert sum("non-finite reward-term values" in str(w.message) for w in caught) == 1
