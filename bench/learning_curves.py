@@ -1,8 +1,10 @@
 """Learning curves of training runs (TensorBoard events) as one PNG, plus the last values as a table.
 
     python bench/learning_curves.py logs/jump-go2/<run> [<run> ...] --out docs/img/curves.png [--md]
+                                    [--x steps|hours] [--chain]
 
-Plots, per run, against env steps: mean reward, episode length, jump success rate, apex at touch-down,
+Plots, per run, against env steps (or wall-clock hours since the run's first iteration; with ``--chain`` the runs
+are consecutive parts of one training, a resume each, drawn one after the other as one curve): mean reward, episode length, jump success rate, apex at touch-down,
 aerial time, lin-vel and yaw-rate tracking, the take-off assist (omni stage), estimator loss and action std.
 """
 
@@ -36,10 +38,10 @@ def load(run: Path) -> dict[str, list[tuple[int, float]]]:
     """All scalar series of a run folder, by tag."""
     acc = EventAccumulator(str(run), size_guidance={"scalars": 0})
     acc.Reload()
-    return {tag: [(e.step, e.value) for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
+    return {tag: [(e.step, e.value, e.wall_time) for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
 
 
-def _find(series: dict[str, list[tuple[int, float]]], tag: str) -> list[tuple[int, float]]:
+def _find(series: dict[str, list[tuple[int, float, float]]], tag: str) -> list[tuple[int, float, float]]:
     if tag in series:
         return series[tag]
     short = tag.split("/")[-1]
@@ -65,17 +67,32 @@ def main() -> None:
     ap.add_argument("--steps-per-iteration", type=int, default=None,
                     help="env steps per iteration (x axis; default: from each run's config.yaml, else 1024 x 24)")
     ap.add_argument("--md", action="store_true", help="print the last values as a markdown table")
+    ap.add_argument("--x", choices=("steps", "hours"), default="steps", help="x axis: env steps or wall-clock hours")
+    ap.add_argument("--chain", action="store_true", help="the runs are consecutive parts (resumes) of one training")
     a = ap.parse_args()
     data = {r.name: load(r) for r in a.runs}
     per_it = {r.name: a.steps_per_iteration or _steps_per_iteration(r) for r in a.runs}
+    offset: dict[str, float] = {}  # hours before each run's start (--chain: the earlier parts' durations)
+    total = 0.0
+    for name, series in data.items():
+        times = [w for pts in series.values() for _, _, w in pts]
+        offset[name] = total if a.chain else 0.0
+        if times:
+            total += (max(times) - min(times)) / 3600.0
+    t0 = {name: min((w for pts in s.values() for _, _, w in pts), default=0.0) for name, s in data.items()}
     fig, axes = plt.subplots(2, (len(PANELS) + 1) // 2, figsize=(4.5 * ((len(PANELS) + 1) // 2), 7))
     for ax, (tag, title) in zip(axes.flat, PANELS):
         for name, series in data.items():
             pts = _find(series, tag)
-            if pts:
-                ax.plot([s * per_it[name] / 1e6 for s, _ in pts], [v for _, v in pts], label=name)
+            if not pts:
+                continue
+            if a.x == "hours":
+                xs = [offset[name] + (w - t0[name]) / 3600.0 for _, _, w in pts]
+            else:
+                xs = [s * per_it[name] / 1e6 for s, _, _ in pts]
+            ax.plot(xs, [v for _, v, _ in pts], label=name, color="C0" if a.chain else None)
         ax.set_title(title)
-        ax.set_xlabel("env steps [M]")
+        ax.set_xlabel("wall-clock [h]" if a.x == "hours" else "env steps [M]")
         ax.grid(alpha=0.3)
     axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
