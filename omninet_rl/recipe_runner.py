@@ -98,6 +98,8 @@ def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[E
             warm_start(runner)
         log(f"[omninet] recipe {recipe.name} ({recipe.robot}): stage {i + 1}/{len(recipe.stages)} {stage.name}, "
             f"iterations {it}..{stop - 1}")
+        if hasattr(runner, "extra_scalars"):
+            runner.extra_scalars["Recipe/stage"] = float(i)
         t0 = time.time()
         runner.learn(stop - it, init_at_random_ep_len=init_at_random_ep_len)
         runner.current_learning_iteration = stop  # rsl-rl leaves it at the last iteration run

@@ -125,6 +125,8 @@ class OmniNetRunner(OnPolicyRunner):
         self._last_export: tuple[str, int] | None = None
         self.stop_reason: str | None = None
         """Set by :meth:`request_stop`: the loop ends after the iteration in progress."""
+        self.extra_scalars: dict[str, float] = {}
+        """Scalars logged with every iteration besides rsl-rl's (``Recipe/stage``: the running recipe stage)."""
         self.add_git_repo_to_log(__file__)
 
     def _configure_multi_gpu(self) -> None:
@@ -164,6 +166,10 @@ class OmniNetRunner(OnPolicyRunner):
 
         def log_then_check(*args: Any, **kwargs: Any) -> None:
             log(*args, **kwargs)
+            writer = self.logger.writer
+            if writer is not None and "it" in kwargs:
+                for tag, value in self.extra_scalars.items():
+                    writer.add_scalar(tag, value, kwargs["it"])
             if self.stop_reason is not None:
                 raise _StopAfterIteration
 

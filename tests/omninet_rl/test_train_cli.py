@@ -262,6 +262,9 @@ def test_a_recipe_runs_from_nothing_and_resumes_in_the_middle(train, tmp_path, o
     assert [s["stage"] for s in done] == ["in_place", "omni", "progress", "quiet_stand"]
     assert built[-1].terrain.type == "rough" and built[0].terrain.type == "flat"
     assert read_checkpoint(run1 / "model_3.pt")["omninet"]["recipe"]["stages"][1]["name"] == "omni"
+    events = EventAccumulator(str(run1))
+    events.Reload()
+    assert [(e.step, e.value) for e in events.Scalars("Recipe/stage")] == [(0, 0.0), (1, 1.0), (2, 2.0), (3, 3.0)]
     with contextlib.redirect_stdout(io.StringIO()) as out:
         run2 = train.main([*argv, "--resume", str(run1 / "model_3.pt")], log_root=tmp_path, env_factory=factory)
     assert run2 is not None and f"iterations 4..{small.total - 1}" in out.getvalue()
