@@ -9,13 +9,17 @@ metadata, so ``--resume`` continues the recipe the run started with, at the chec
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from collections.abc import Callable
 from typing import Any
 
 from omninet_gym.config import EnvCfg
-from omninet_gym.recipe import Recipe, env_cfg_at
+from omninet_gym.recipe import Recipe, env_cfg_at, ineffective_deltas
+from omninet_gym.recipes import get_recipe
+from omninet_gym.registry import make_env_cfg
 
+from .checkpoints import CHECKPOINT_KEY, read_checkpoint
 from .config import AlgorithmCfg
 
 STAGE_ALGORITHM_FIELDS: tuple[str, ...] = ("entropy_coef", "learning_rate", "desired_kl", "clip_param",
@@ -49,6 +53,41 @@ def apply_algorithm(alg: Any, deltas: dict[str, Any], at_stage_start: bool) -> N
             alg.entropy_coef = float(value)
         else:
             setattr(alg, key, value)
+
+
+@dataclasses.dataclass(frozen=True)
+class RecipePlan:
+    """A recipe resolved for one invocation: the recipe (the checkpoint's own on a resume), its starting env config
+    and the env config of the first iteration this invocation runs."""
+
+    recipe: Recipe
+    base: EnvCfg
+    first_env_cfg: EnvCfg
+
+
+def plan_recipe(task: str, robot: str, name: str | None, env_options: dict[str, Any],
+                resume: str | os.PathLike | None, steps_per_iteration: int, log: Callable[[str], None] = print
+                ) -> RecipePlan:
+    """The recipe a run follows, checked: on a resume the one stored in the checkpoint (its whole state), else the
+    declared recipe ``name``; ``env_options`` (``gym.make`` keywords, e.g. command-line flags) override the recipe's
+    starting options. Raises ValueError for a recipe whose deltas name no field or change nothing."""
+    recipe = get_recipe(task, robot, name)
+    start = 0
+    if resume is not None:
+        loaded = read_checkpoint(resume)
+        stored = loaded.get(CHECKPOINT_KEY, {}).get(RECIPE_KEY)
+        if stored is not None:
+            recipe = Recipe.from_dict(stored)
+            if recipe != get_recipe(task, robot, recipe.name):
+                log(f"[omninet] {resume} carries its own version of recipe {recipe.name!r}, which differs from the "
+                    "declared one: continuing the checkpoint's")
+        start = int(loaded["iter"]) + 1
+    base = make_env_cfg(task, robot, **{**recipe.env_options, **env_options})
+    check_algorithm_deltas(recipe)
+    idle = ineffective_deltas(recipe, base)
+    if idle:
+        raise ValueError(f"recipe {recipe.name}: stage deltas that change nothing: {'; '.join(idle)}")
+    return RecipePlan(recipe, base, env_cfg_at(recipe, base, start, steps_per_iteration))
 
 
 def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[EnvCfg, int], Any],
@@ -110,4 +149,5 @@ def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[E
     return segments
 
 
-__all__ = ["RECIPE_KEY", "STAGE_ALGORITHM_FIELDS", "apply_algorithm", "check_algorithm_deltas", "run_recipe"]
+__all__ = ["RECIPE_KEY", "STAGE_ALGORITHM_FIELDS", "RecipePlan", "apply_algorithm", "check_algorithm_deltas",
+           "plan_recipe", "run_recipe"]

@@ -22,48 +22,37 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import argparse
-import dataclasses
-import datetime
 import importlib.util
-import random
 import signal
 import sys
-from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 import yaml
 from omninet_robots import MOTORS
 
 from omninet_gym.tasks import REWARD_PRESETS
-from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint, to_plain
+from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint
 from omninet_rl.config import LOGGERS, PRESET_TASKS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.estimator import OBS_VARIANTS
-from omninet_rl.recipe_runner import RECIPE_KEY, check_algorithm_deltas
+from omninet_rl.launch import (
+    EnvFactory,
+    StopOnSignal,
+    experiment_dir,
+    make_gym_env,
+    new_run_dir,
+    resolve_distributed,
+    save_warm_start,
+    seed_everything,
+    start_from_policy,
+    write_config,
+)
+from omninet_rl.recipe_runner import RECIPE_KEY, RecipePlan, plan_recipe
 from omninet_rl.rsl.runner import TrainingInterrupted
 
 DEFAULT_LOG_ROOT = Path("logs")
 
-EnvFactory = Callable[..., Any]
-"""``factory(task=, robot=, num_envs=, device=, seed=) -> env`` with the omninet_gym env contract."""
-
-
-@dataclasses.dataclass(frozen=True)
-class DistInfo:
-    """Where this process sits in a torchrun job (world_size 1 when not distributed)."""
-
-    device: str
-    """Torch device of this rank (``cuda:<LOCAL_RANK>`` under torchrun)."""
-    seed: int
-    """Seed of this rank: base seed + global rank, so ranks explore differently."""
-    rank: int
-    """Global rank; only rank 0 writes logs and checkpoints."""
-    local_rank: int
-    """Rank on this node (selects the GPU)."""
-    world_size: int
-    """Number of processes."""
 
 
 def _positive_int(text: str) -> int:
@@ -164,89 +153,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | None = None) -> DistInfo:
-    """Per-rank device and seed from torchrun's WORLD_SIZE / RANK / LOCAL_RANK (rsl-rl reads the same vars).
-
-    On CUDA rsl-rl requires ``device == f"cuda:{LOCAL_RANK}"`` (NCCL); on the CPU every rank uses ``cpu`` and the
-    gradients are all-reduced over gloo (``OmniNetRunner``), the same code path otherwise.
-    """
-    env = os.environ if environ is None else environ
-    world_size = int(env.get("WORLD_SIZE", "1"))
-    if world_size <= 1:
-        return DistInfo(device=device, seed=seed, rank=0, local_rank=0, world_size=1)
-    rank, local_rank = int(env.get("RANK", "0")), int(env.get("LOCAL_RANK", "0"))
-    if not (device.startswith("cuda") or device == "cpu"):
-        raise SystemExit(f"error: torchrun with WORLD_SIZE={world_size} needs --device cuda or cpu, got {device}")
-    if not 0 <= local_rank < world_size or not 0 <= rank < world_size:
-        raise SystemExit(f"error: bad torchrun ranks RANK={rank} LOCAL_RANK={local_rank} WORLD_SIZE={world_size}")
-    rank_device = "cpu" if device == "cpu" else f"cuda:{local_rank}"
-    return DistInfo(device=rank_device, seed=seed + rank, rank=rank, local_rank=local_rank, world_size=world_size)
-
-
-def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
-                 backend: str | None = None, estimator_xy: str | None = None, terminations: str | None = None,
-                 commands: str | None = None, motor: str | None = None, terrain: str | None = None,
-                 cfg: Any = None) -> Any:
-    """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``; ``cfg`` (an ``EnvCfg``, a
-    recipe stage's) replaces the registered config."""
-    import gymnasium as gym
-
-    import omninet_gym
-
-    return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
-                    backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands,
-                    motor=motor, terrain=terrain, cfg=cfg)
-
-
-def start_from_policy(runner: Any, cfg: TrainCfg) -> dict:
-    """Load ``cfg.init_policy`` (an ONNX export, or ``shipped``) into the runner; schedule the critic warm-up."""
-    from omninet_rl.init_policy import init_from_onnx
-    from omninet_rl.policy import PolicyError, find_shipped
-
-    spec = cfg.init_policy
-    path = find_shipped(cfg.robot, cfg.task) if spec == "shipped" else Path(str(spec))
-    if path is None:  # a robot without its own policy starts from another robot's (the obs and actions match)
-        others = [(r, p) for r in ROBOTS if r != cfg.robot and (p := find_shipped(r, cfg.task)) is not None]
-        if not others:
-            raise SystemExit(f"error: --init-policy shipped: no shipped {cfg.task} policy for {cfg.robot}")
-        donor, path = others[0]
-        print(f"[omninet] no shipped {cfg.task} policy for {cfg.robot}: starting from {donor}'s (a cross-robot "
-              "start; actions are offsets from each robot's own default pose)", flush=True)
-    try:
-        summary = init_from_onnx(runner, path, cfg.init_policy_std, cfg.init_policy_learning_rate)
-    except PolicyError as e:
-        raise SystemExit(f"error: {e}") from None
-    runner.alg.critic_warmup_updates = cfg.critic_warmup_iterations
-    summary["critic_warmup_iterations"] = cfg.critic_warmup_iterations
-    print(f"[omninet] started from {path} (actor + estimator; max |diff| vs ONNX {summary['max_abs_error']:.1e}); "
-          f"{cfg.critic_warmup_iterations} critic warm-up iterations", flush=True)
-    return summary
-
-
-def seed_everything(seed: int) -> None:
-    """Seed python, numpy and torch (the env gets its own ``seed`` argument)."""
-    random.seed(seed)
-    np.random.seed(seed % 2**32)
-    torch.manual_seed(seed)
-
-
-def experiment_dir(log_root: str | os.PathLike, task: str, robot: str) -> Path:
-    """``<log_root>/<task>-<robot>``."""
-    return Path(log_root) / f"{task}-{robot}"
-
-
-def new_run_dir(log_root: str | os.PathLike, task: str, robot: str, run_name: str,
-                now: datetime.datetime | None = None) -> Path:
-    """A fresh ``<log_root>/<task>-<robot>/<YYYY-mm-dd_HH-MM-SS>_<name>`` (suffixed if it exists)."""
-    stamp = (now or datetime.datetime.now()).strftime("%Y-%m-%d_%H-%M-%S")
-    base = experiment_dir(log_root, task, robot) / (f"{stamp}_{run_name}" if run_name else stamp)
-    path, n = base, 1
-    while path.exists():
-        path, n = base.with_name(f"{base.name}-{n}"), n + 1
-    path.mkdir(parents=True)
-    return path
-
-
 def resolve_task(args: argparse.Namespace) -> None:
     """``--task`` as a task name or a registered id (which also names the robot); fills in ``args.robot``. No
     ``--task``: the preset's own (``trot`` for ``--preset trot``), else ``jump``."""
@@ -320,23 +226,6 @@ def apply_recipe_choice(cfg: TrainCfg, name: str | None, max_iterations: int | N
     cfg.save_interval = min(cfg.save_interval, 25)
 
 
-def write_config(path: Path, cfg: TrainCfg, runner: Any, env: Any, resume: Path | None, dist: DistInfo,
-                 argv: list[str]) -> None:
-    """``config.yaml``: everything resolved (train cfg, rsl-rl dict after obs-group resolution, env cfg)."""
-    doc = {
-        "command": ["train.py", *argv],
-        "train": cfg.to_dict(),
-        "rsl_rl": to_plain(runner.cfg),
-        "env": to_plain(getattr(env, "cfg", None)),
-        "resumed_from": str(resume) if resume else None,
-        "start_iteration": runner.current_learning_iteration,
-        "distributed": dataclasses.asdict(dist),
-        "versions": runner.metadata["versions"],
-    }
-    text = yaml.safe_dump(doc, sort_keys=False)
-    atomic_write(path, lambda f: f.write(text.encode()))
-
-
 def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT_LOG_ROOT,
          env_factory: EnvFactory | None = None) -> Path | None:
     """Run training; returns the run folder (None on ranks other than 0). ``env_factory`` is for tests."""
@@ -365,7 +254,11 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     flags = {k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands", "motor",
                                            "terrain") if getattr(args, k) is not None}
     env_kwargs.update(flags)
-    plan = None if cfg.recipe is None else plan_recipe(cfg, flags, resume)
+    try:
+        plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, cfg.recipe, flags, resume,
+                                                           cfg.num_steps_per_env)
+    except ValueError as e:
+        raise SystemExit(f"error: {e}") from None
     if plan is None:
         env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
                       **env_kwargs)
@@ -439,31 +332,6 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     return run_dir
 
 
-class StopOnSignal:
-    """SIGINT / SIGTERM while training: the first asks the runner to stop after the iteration in progress (it saves
-    and exports it), a second SIGINT interrupts at once. :meth:`restore` puts the previous handlers back."""
-
-    def __init__(self, runner: Any) -> None:
-        self.runner = runner
-        self.signum: int | None = None
-        self._previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-        for s in self._previous:
-            signal.signal(s, self._handle)
-
-    def _handle(self, signum: int, frame: Any) -> None:
-        if self.signum is not None and signum == signal.SIGINT:
-            raise KeyboardInterrupt
-        self.signum = signum
-        name = signal.Signals(signum).name
-        print(f"\n[omninet] {name}: finishing the current iteration, then saving (Ctrl-C again to abort)",
-              flush=True)
-        self.runner.request_stop(name)
-
-    def restore(self) -> None:
-        for s, h in self._previous.items():
-            signal.signal(s, h)
-
-
 def train_loop(runner: Any, cfg: TrainCfg, plan: RecipePlan | None, factory: EnvFactory, run_dir: Path | None,
                warm_by_recipe: bool, start: int) -> int:
     """Run the iterations of this invocation (a recipe's stages, or the preset's loop); returns the last one."""
@@ -492,54 +360,6 @@ def train_loop(runner: Any, cfg: TrainCfg, plan: RecipePlan | None, factory: Env
                warm_start=recipe_warm_start if warm_by_recipe else None,
                init_at_random_ep_len=cfg.init_at_random_ep_len, on_segment=record)
     return runner.current_learning_iteration - 1
-
-
-@dataclasses.dataclass(frozen=True)
-class RecipePlan:
-    """A recipe resolved for one invocation: the recipe (the checkpoint's own on a resume), its starting env config
-    and the env config of the first iteration this invocation runs."""
-
-    recipe: Any
-    base: Any
-    first_env_cfg: Any
-
-
-def plan_recipe(cfg: TrainCfg, flags: dict[str, Any], resume: Path | None) -> RecipePlan:
-    """The recipe this run follows: on a resume the one stored in the checkpoint (its whole state), else the declared
-    ``cfg.recipe``; the env flags given override the recipe's starting options."""
-    from omninet_gym.recipe import Recipe, env_cfg_at, ineffective_deltas
-    from omninet_gym.recipes import get_recipe
-    from omninet_gym.registry import make_env_cfg
-
-    recipe = get_recipe(cfg.task, cfg.robot, cfg.recipe)
-    start = 0
-    if resume is not None:
-        from omninet_rl.checkpoints import CHECKPOINT_KEY, read_checkpoint
-
-        loaded = read_checkpoint(resume)
-        stored = loaded.get(CHECKPOINT_KEY, {}).get(RECIPE_KEY)
-        if stored is not None:
-            recipe = Recipe.from_dict(stored)
-            if recipe != get_recipe(cfg.task, cfg.robot, recipe.name):
-                print(f"[omninet] {resume} carries its own version of recipe {recipe.name!r}, which differs from "
-                      "the declared one: continuing the checkpoint's", flush=True)
-        start = int(loaded["iter"]) + 1
-    base = make_env_cfg(cfg.task, cfg.robot, **{**recipe.env_options, **flags})
-    try:
-        check_algorithm_deltas(recipe)
-    except ValueError as e:
-        raise SystemExit(f"error: {e}") from None
-    idle = ineffective_deltas(recipe, base)
-    if idle:
-        raise SystemExit(f"error: recipe {recipe.name}: stage deltas that change nothing: {'; '.join(idle)}")
-    return RecipePlan(recipe, base, env_cfg_at(recipe, base, start, cfg.num_steps_per_env))
-
-
-def save_warm_start(run_dir: Path, runner: Any, summary: dict) -> None:
-    """The warm start's summary and the cloned policy itself (resumable with ``--resume <run>/model_warmstart.pt``)."""
-    text = yaml.safe_dump(to_plain(summary), sort_keys=False)
-    atomic_write(run_dir / "warm_start.yaml", lambda f: f.write(text.encode()))
-    runner.save(str(run_dir / "model_warmstart.pt"))
 
 
 def cli() -> int:
