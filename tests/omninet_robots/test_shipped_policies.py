@@ -8,7 +8,7 @@ import torch
 
 from omninet_gym import make_env
 from omninet_gym.env import single_threaded
-from omninet_rl.policy import find_shipped, load_onnx, policies_dir, require_compatible
+from omninet_rl.policy import find_shipped, load_onnx, motor_for, policies_dir, require_compatible
 
 SHIPPED = [(task, path) for task in ("jump", "trot") if (path := find_shipped("go2", task)) is not None]
 
@@ -22,7 +22,8 @@ def test_something_is_shipped():
 def test_shipped_policy_runs_in_the_env(task, path):
     agent = load_onnx(path)
     assert agent.info["task"] == task and path.with_suffix(".md").is_file(), "every shipped policy has a model card"
-    env = make_env(task, "go2", num_envs=4, seed=3, estimator_xy=agent.info.get("estimate_xy_frame", "window"))
+    env = make_env(task, "go2", num_envs=4, seed=3, estimator_xy=agent.info.get("estimate_xy_frame", "window"),
+                   motor=motor_for(agent, None))  # on the motors it was trained on
     require_compatible(agent, env.deployment_info(), task)
     env.set_commands(torch.tensor([0.0, 0.0, 0.0, 0.5 if task == "jump" else 0.32]))
     terminated = 0
