@@ -151,7 +151,7 @@ class TrainCfg:
     init_policy_learning_rate: float = 1e-4
     """PPO learning rate after ``init_policy`` is loaded: a fresh Adam at 1e-3 undoes a loaded policy in one update
     (docs/warmstart.md); the KL schedule adapts it from there."""
-    critic_warmup_iterations: int = 0
+    critic_warmup_iterations: int = 20
     """First iterations of a run started from ``init_policy`` that train only the value function (an export has no
     critic: advantages from an untrained one would push the loaded policy anywhere)."""
     algorithm: AlgorithmCfg = field(default_factory=AlgorithmCfg)
@@ -273,7 +273,6 @@ def _trot(robot: str) -> TrainCfg:
     cfg.task = "trot"
     cfg.num_envs = 512
     cfg.max_iterations = 1500
-    cfg.critic_warmup_iterations = 20
     cfg.env_overrides = {"estimator_xy": "window"}
     return cfg
 
