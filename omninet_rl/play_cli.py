@@ -246,7 +246,7 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
               f"({steps * dt:.1f} s) | terrain {args.terrain}" + (" | controller" if args.controller else ""),
               flush=True)
         trace = Trace(args.num_envs, dt)
-        state = {"label": None, "msgs": []}
+        state: dict[str, Any] = {"label": None, "msgs": [], "labels": []}
 
         def command_at(k: int) -> np.ndarray:
             cmd, lab = source.at(k)
@@ -258,6 +258,7 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
                 viz.set_step(k)
                 viz.event(f"script: {lab} {np.round(cmd, 2).tolist()}")
             state["label"] = lab
+            state["labels"].append(lab)
             return user
 
         def before_step(k: int, d: Any, user: np.ndarray) -> None:
@@ -278,7 +279,9 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
         terminations = result.num_terminations
         wall = time.time() - t0
         print(f"[play] ran {steps} steps in {wall:.1f} s ({steps / max(wall, 1e-9):.0f} steps/s)")
-        print_metrics(trace, env, terminations, args.controller, agent)
+        metrics = print_metrics(trace, env, terminations, args.controller, agent)
+        if args.script is not None and metrics.get("jumps"):
+            print_segments(metrics["jumps"], state["labels"])
         if video is not None:
             print(f"[play] video: {video.close()} ({video.frames} frames)")
         if viz is not None:
@@ -290,6 +293,45 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
         return 0
     finally:
         env.close()
+
+
+def segment_table(jumps: list[dict[str, Any]], labels: list[Any]) -> list[dict[str, Any]]:
+    """Jumps grouped by the script segment their lift-off fell in (segments in script order, a label per step):
+    count, successes, mean apex and mean forward / lateral / yaw per cycle of each segment."""
+    rows: dict[str, dict[str, Any]] = {}
+    order: list[str] = []
+    for lab in labels:
+        if str(lab) not in rows:
+            rows[str(lab)] = {"segment": str(lab), "jumps": 0, "successful": 0, "apex": [], "fwd": [], "lat": [],
+                              "yaw": []}
+            order.append(str(lab))
+    for j in jumps:
+        k = min(max(int(j["liftoff"]), 0), len(labels) - 1)
+        r = rows[str(labels[k])]
+        r["jumps"] += 1
+        r["successful"] += int(j["success"])
+        r["apex"].append(j["apex_height"])
+        for key, name in (("fwd", "cycle_forward_distance"), ("lat", "cycle_lateral_distance"), ("yaw", "cycle_yaw_deg")):
+            if math.isfinite(j[name]):
+                r[key].append(j[name])
+    out = []
+    for lab in order:
+        r = rows[lab]
+        mean = {k: (sum(r[k]) / len(r[k]) if r[k] else None) for k in ("apex", "fwd", "lat", "yaw")}
+        out.append({"segment": lab, "jumps": r["jumps"], "successful": r["successful"], **mean})
+    return out
+
+
+def print_segments(jumps: list[dict[str, Any]], labels: list[Any]) -> None:
+    """One line per script segment (:func:`segment_table`)."""
+    def f(v: float | None, fmt: str) -> str:
+        return "–" if v is None else format(v, fmt)
+
+    print("[play] per script segment (jumps by the segment of their lift-off):")
+    for r in segment_table(jumps, labels):
+        print(f"  {r['segment']:<18} jumps {r['jumps']:3d} ({r['successful']} successful)  apex {f(r['apex'], '.3f')} m"
+              f"  per cycle: forward {f(r['fwd'], '+.2f')} m, lateral {f(r['lat'], '+.2f')} m, yaw "
+              f"{f(r['yaw'], '+.0f')} deg")
 
 
 def serve_forever(url: str | None, seconds: float | None) -> None:

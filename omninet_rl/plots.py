@@ -28,16 +28,6 @@ def _pyplot() -> Any:
     return plt
 
 
-def _window(n: int, jumps: Sequence[dict[str, Any]], dt: float, pad_s: float = 0.6) -> slice:
-    """The first jump with some context, or everything."""
-    if not jumps:
-        return slice(0, n)
-    pad = round(pad_s / dt)
-    j = jumps[0]
-    last = jumps[1] if len(jumps) > 1 else j
-    return slice(max(0, j["takeoff_start"] - pad), min(n, last["window_end"] + pad))
-
-
 def phase_bands(ax: Any, t: np.ndarray, phase: np.ndarray, alpha: float = 0.25) -> None:
     """Shade contiguous runs of each phase."""
     if len(t) == 0:
@@ -57,7 +47,7 @@ def plot_height(tr: dict[str, np.ndarray], dt: float, path: str | os.PathLike, j
     """Real vs estimated base height with the commanded height and its +-0.04 m success band; switch points."""
     plt = _pyplot()
     n = len(tr["base_height"])
-    w = _window(n, jumps, dt)
+    w = slice(0, n)  # the whole trial
     t = np.arange(n)[w] * dt
     fig, ax = plt.subplots(figsize=(8, 4), dpi=110)
     phase_bands(ax, t, tr["phase"][w], alpha=0.18)
@@ -76,7 +66,11 @@ def plot_height(tr: dict[str, np.ndarray], dt: float, path: str | os.PathLike, j
     ax.set_ylabel("base height [m]")
     ax.set_title(title or "estimated vs real base height")
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
+    from matplotlib.patches import Patch
+
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [Patch(color=PHASE_COLORS[p], alpha=0.3, label=PHASE_NAMES[p]) for p in (0, 1, 2, 4)]
+    ax.legend(handles=handles, loc="upper right", fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -89,7 +83,7 @@ def plot_joints(tr: dict[str, np.ndarray], dt: float, path: str | os.PathLike, j
     from matplotlib.patches import Patch
 
     n = len(tr["q"])
-    w = _window(n, jumps, dt)
+    w = slice(0, n)  # the whole trial
     t = np.arange(n)[w] * dt
     fig, axes = plt.subplots(2, 4, figsize=(15, 6), dpi=100, sharex=True)
     colors = ("tab:blue", "tab:orange", "tab:green")

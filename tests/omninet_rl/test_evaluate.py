@@ -260,3 +260,23 @@ def test_a_single_trial_has_no_spread_and_missing_values_say_why():
     assert "next lift-off" in missing_reason("direction_error_deg", 1, True, "p")
     assert "next lift-off" in missing_reason("cycle_yaw_deg", 1, False, "p")
     assert missing_reason("estimator_rmse_height", 5, True, "zero") == "(zero has no estimator)"
+
+
+def test_a_scripted_run_reports_each_segment_apart():
+    from omninet_rl.play_cli import segment_table
+
+    labels = ["stand"] * 10 + ["up-0.6"] * 10 + ["forward"] * 10
+    nan = float("nan")
+    jumps = [
+        {"liftoff": 12, "success": True, "apex_height": 0.60, "cycle_forward_distance": 0.0,
+         "cycle_lateral_distance": 0.0, "cycle_yaw_deg": 1.0},
+        {"liftoff": 15, "success": False, "apex_height": 0.52, "cycle_forward_distance": nan,
+         "cycle_lateral_distance": nan, "cycle_yaw_deg": nan},
+        {"liftoff": 25, "success": True, "apex_height": 0.55, "cycle_forward_distance": 0.7,
+         "cycle_lateral_distance": 0.1, "cycle_yaw_deg": -3.0},
+    ]
+    rows = segment_table(jumps, labels)
+    assert [r["segment"] for r in rows] == ["stand", "up-0.6", "forward"]
+    assert (rows[0]["jumps"], rows[0]["apex"]) == (0, None)
+    assert (rows[1]["jumps"], rows[1]["successful"]) == (2, 1) and rows[1]["apex"] == pytest.approx(0.56)
+    assert rows[1]["fwd"] == 0.0 and rows[2]["fwd"] == pytest.approx(0.7)  # NaN cycles left out
