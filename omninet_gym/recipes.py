@@ -89,6 +89,16 @@ RECIPES: dict[tuple[str, str, str], Recipe] = {
 DEFAULT_RECIPE: dict[str, str] = {"jump": "omni"}
 """The recipe ``train.py`` runs when none is named, per task."""
 
+RECIPE_IDS: dict[str, tuple[str, str, str, bool]] = {
+    "OmniJump-Go2-Omni-v0": ("jump", "go2", "omni", False),
+    "OmniJump-Go2-Omni-Play-v0": ("jump", "go2", "omni", True),
+    "OmniJump-Aliengo-Omni-v0": ("jump", "aliengo", "omni", False),
+    "OmniJump-Aliengo-Omni-Play-v0": ("jump", "aliengo", "omni", True),
+}
+"""Registered ids of the env a recipe's policy is trained on at its end -> (task, robot, recipe, play variant):
+its command ranges (v_x up to 2.0, v_y +-0.8, yaw +-3.5 rad/s), rewards, terminations, start states, terrain and
+estimator frame; ``-Play``: hour-long episodes, no randomisation, commands held (``omninet_gym.registry``)."""
+
 
 def get_recipe(task: str, robot: str, name: str | None = None) -> Recipe:
     """The declared recipe ``name`` (None: the task's default) for ``task`` on ``robot``; unknown names raise
@@ -103,5 +113,5 @@ def get_recipe(task: str, robot: str, name: str | None = None) -> Recipe:
     return RECIPES[key]
 
 
-__all__ = ["ALIENGO_JUMP", "DEFAULT_RECIPE", "GO2_JUMP", "OMNI_COMMAND_RANGES", "RECIPES", "get_recipe",
+__all__ = ["ALIENGO_JUMP", "DEFAULT_RECIPE", "GO2_JUMP", "OMNI_COMMAND_RANGES", "RECIPES", "RECIPE_IDS", "get_recipe",
            "paper_recipe"]

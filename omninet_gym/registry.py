@@ -8,18 +8,21 @@ from typing import Any
 import gymnasium as gym
 from omninet_robots import ROBOTS, get_robot
 
-from .config import EnvCfg
+from .config import CurriculumCfg, EnvCfg
 from .env import OmniJumpEnv
+from .recipe import env_cfg_at
+from .recipes import RECIPE_IDS, get_recipe
 from .tasks import TASKS, make_cfg, with_terminations
-from .variants import VARIANTS, _Play
+from .variants import VARIANTS, _Play, variant_cfg
 
 TASK_IDS: dict[str, tuple[str, str, bool]] = {
-    env_id: (cls().task, cls().robot, issubclass(cls, _Play)) for env_id, cls in VARIANTS.items()
+    **{env_id: (cls().task, cls().robot, issubclass(cls, _Play)) for env_id, cls in VARIANTS.items()},
+    **{env_id: (task, robot, play) for env_id, (task, robot, _, play) in RECIPE_IDS.items()},
 }
 """Registered ids -> (task, robot, play variant)."""
 
 _MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards", "estimator_xy", "terminations",
-                "commands", "motor", "render_mode")
+                "commands", "motor", "render_mode", "recipe")
 
 
 def task_id(task: str, robot: str, play: bool = False) -> str:
@@ -29,7 +32,7 @@ def task_id(task: str, robot: str, play: bool = False) -> str:
     if robot not in ROBOTS:
         raise ValueError(f"unknown robot {robot!r}; valid robots: {sorted(ROBOTS)}")
     for k, v in TASK_IDS.items():
-        if v == (task, robot, play):
+        if v == (task, robot, play) and k not in RECIPE_IDS:
             return k
     raise ValueError(f"no registered id for task={task!r} robot={robot!r} play={play}")
 
@@ -52,6 +55,23 @@ def make_env_cfg(
     cfg = make_cfg(task, robot, rewards=rewards, play=play, commands=commands or "full")
     return override_cfg(cfg, backend=backend, terrain=terrain, estimator_xy=estimator_xy, terminations=terminations,
                         motor=motor)
+
+
+def recipe_env_cfg(task: str, robot: str, recipe: str | None = None, play: bool = False) -> EnvCfg:
+    """The env ``recipe`` (None: the task's default) trains its policy on at its last iteration, its ramps done
+    (commands at full scale, no take-off assist); ``play``: with the -Play variant's episodes, randomisation and
+    held commands (no stand starts)."""
+    r = get_recipe(task, robot, recipe)
+    cfg = env_cfg_at(r, make_env_cfg(task, robot, **r.env_options), r.total - 1, 1)
+    cfg = dataclasses.replace(cfg, curriculum=CurriculumCfg())
+    if play:
+        p = variant_cfg(task, robot, play=True)
+        cfg = dataclasses.replace(
+            cfg, randomization=p.randomization,
+            terminations=dataclasses.replace(cfg.terminations, episode_length_s=p.terminations.episode_length_s),
+            commands=dataclasses.replace(cfg.commands, resampling_time_s=p.commands.resampling_time_s,
+                                         stand_start_probability=0.0))
+    return cfg
 
 
 def override_cfg(cfg: EnvCfg, backend: str | None = None, terrain: str | None = None, estimator_xy: str | None = None,
@@ -86,14 +106,20 @@ def make_env(
     commands: str | None = None,
     motor: str | None = None,
     render_mode: str | None = None,
+    recipe: str | None = None,
     **unknown: Any,
 ) -> OmniJumpEnv:
     """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain``, ``rewards``,
     ``estimator_xy``, ``terminations`` (a key of ``tasks.TERMINATION_SETS``) and ``commands`` (a command stage of
-    ``tasks.COMMAND_STAGES``) and ``motor`` (``omninet_robots.MOTORS``) override parts."""
+    ``tasks.COMMAND_STAGES``) and ``motor`` (``omninet_robots.MOTORS``) override parts; ``recipe`` starts from the
+    env that recipe ends on (:func:`recipe_env_cfg`, the ``-Omni`` ids)."""
     if unknown:
         raise TypeError(f"unknown arguments {sorted(unknown)}; valid: {list(_MAKE_KWARGS)}")
-    if cfg is None:
+    if cfg is None and recipe is not None:
+        if rewards is not None or commands is not None:
+            raise ValueError("pass either recipe or rewards/commands, not both")
+        cfg = recipe_env_cfg(task, robot, recipe, play)
+    elif cfg is None:
         cfg = make_env_cfg(task, robot, play=play, rewards=rewards, commands=commands)
     elif rewards is not None or commands is not None:
         raise ValueError("pass either cfg or rewards/commands, not both")
@@ -107,11 +133,14 @@ def register_all() -> None:
     for env_id, (task, robot, play) in TASK_IDS.items():
         if env_id in gym.registry:
             continue
+        kwargs: dict[str, Any] = {"task": task, "robot": robot, "play": play}
+        if env_id in RECIPE_IDS:
+            kwargs["recipe"] = RECIPE_IDS[env_id][2]
         gym.register(
             id=env_id,
             entry_point="omninet_gym.registry:make_env",
             vector_entry_point="omninet_gym.wrappers:make_vec_env",
-            kwargs={"task": task, "robot": robot, "play": play},
+            kwargs=kwargs,
             disable_env_checker=True,
             order_enforce=False,
         )

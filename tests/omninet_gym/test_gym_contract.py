@@ -109,3 +109,28 @@ def test_an_out_of_range_command_warns_once_at_the_callers_line_with_clean_range
     assert len(caught) == 1 and caught[0].filename == __file__
     text = str(caught[0].message)
     assert "lin_vel_x [-0.2, 1]" in text and "height [0.32, 0.7]" in text and "0.69999" not in text
+
+
+def test_the_recipe_id_takes_the_shipped_policys_fast_and_turning_commands_without_clipping():
+    """``OmniJump-Go2-Omni-Play-v0`` is the env the jump recipe ends on: the shipped policy's v_x 2.0 and yaw
+    3.5 rad/s commands go in unclipped, with no warning, and the policy runs in it."""
+    import warnings
+
+    from omninet_rl.policy import find_shipped, load_onnx, motor_for, require_compatible
+
+    agent = load_onnx(find_shipped("go2", "jump"))
+    env = gym.make("OmniJump-Go2-Omni-Play-v0", num_envs=2, motor=motor_for(agent, None))
+    u = env.unwrapped
+    assert u.cfg.commands.lin_vel_x[1] >= 2.0 and u.cfg.commands.yaw_rate == (-3.5, 3.5)
+    assert u.cfg.curriculum.command_scale_start == 1.0 and u.cfg.curriculum.takeoff_assist == 0.0
+    env.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        require_compatible(agent, u.deployment_info(), "jump")
+        u.set_commands(torch.tensor([[2.0, 0.0, 0.0, 0.6], [0.0, 0.0, 3.5, 0.55]]))
+    assert torch.allclose(u.commands.command, torch.tensor([[2.0, 0.0, 0.0, 0.6], [0.0, 0.0, 3.5, 0.55]]))
+    for _ in range(25):
+        obs = u.get_observations()
+        actions, _ = agent(obs["policy"].numpy(), obs["history"].numpy())
+        env.step(actions)
+    env.close()
