@@ -1,6 +1,6 @@
 """The shipped policies' headline numbers, kept once: ``robots/<robot>/policies/<task>.headline.json``.
 
-Every page that quotes them (the README, the model cards) holds a generated block between
+Every page that quotes them (the README, docs/results.md, the model cards) holds a generated block between
 ``<!-- headline:NAME -->`` and ``<!-- /headline:NAME -->``; :func:`render` writes each block from the JSON files and
 :func:`check` reports a page whose block disagrees (a test runs it). After re-measuring a policy, edit its JSON and
 regenerate the pages:
@@ -27,8 +27,9 @@ def _policies(robot: str) -> Path:
     return get_robot(robot).model_dir / "policies"
 
 
-PAGES: tuple[Path, ...] = (REPO / "README.md", _policies("go2") / "jump.md", _policies("aliengo") / "jump.md")
-"""The pages with headline blocks (the README of a checkout and the shipped model cards)."""
+PAGES: tuple[Path, ...] = (REPO / "README.md", REPO / "docs" / "results.md", _policies("go2") / "jump.md",
+                           _policies("aliengo") / "jump.md")
+"""The pages with headline blocks (the README and results page of a checkout, the shipped model cards)."""
 
 _BLOCK = re.compile(r"(?P<open>(?P<indent>[ ]*)<!-- headline:(?P<name>[\w-]+) -->\n)(?P<body>.*?)"
                     r"(?P<close>(?P=indent)<!-- /headline:(?P=name) -->)", re.S)
