@@ -90,7 +90,7 @@ class Recipe:
     """Learning iterations of the whole run."""
     stages: tuple[Stage, ...]
     """Ordered by ``start``; the first starts at 0."""
-    env_options: Mapping[str, str] = field(default_factory=dict)
+    env_options: Mapping[str, Any] = field(default_factory=dict)
     """``gym.make`` keywords of the starting env (``rewards``, ``terminations``, ``estimator_xy``, ``commands``)."""
     why: str = ""
     """One line: what the recipe trains."""
