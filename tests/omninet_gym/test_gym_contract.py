@@ -68,7 +68,7 @@ def test_rgb_array_renders_a_frame_or_says_what_is_missing():
     assert make_env("jump", "go2", num_envs=1).render() is None
     try:
         frame = env.render()
-    except RenderError as e:  # no offscreen GL on this machine: the error names the fix
+    except RenderError as e:  # no offscreen GL backend: the error names the fix
         assert "MUJOCO_GL" in str(e) and ("egl" in str(e) or "osmesa" in str(e))
     else:
         assert frame is not None and frame.shape == (480, 640, 3) and frame.dtype == np.uint8
