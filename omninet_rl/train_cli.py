@@ -203,15 +203,17 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
         for key, value in ppo.items():  # the PPO flags given override the preset's AlgorithmCfg
             if value is not None:
                 setattr(cfg.algorithm, key, value)
-        apply_recipe_choice(cfg, args.recipe, args.max_iterations)
+        apply_recipe_choice(cfg, args.recipe, args.max_iterations, args.save_interval)
         return cfg.validate()
     except ValueError as e:  # a preset/task pair that does not fit, a bad value
         raise SystemExit(f"error: {e}") from None
 
 
-def apply_recipe_choice(cfg: TrainCfg, name: str | None, max_iterations: int | None) -> None:
+def apply_recipe_choice(cfg: TrainCfg, name: str | None, max_iterations: int | None,
+                        save_interval: int | None = None) -> None:
     """Set ``cfg.recipe`` from ``--recipe`` (None: the task's default recipe, unless the preset trains without one;
-    ``none``: no recipe) and, with a recipe, the run length: the recipe's total unless ``--max-iterations``."""
+    ``none``: no recipe) and, with a recipe, the run length (the recipe's total unless ``--max-iterations``) and a
+    checkpoint every 25 iterations (unless ``--save-interval``)."""
     from omninet_gym.recipes import DEFAULT_RECIPE, get_recipe
 
     if name == "none" or (name is None and (cfg.preset in PRESET_TASKS or cfg.task not in DEFAULT_RECIPE)):
@@ -223,7 +225,8 @@ def apply_recipe_choice(cfg: TrainCfg, name: str | None, max_iterations: int | N
     cfg.recipe = recipe.name
     if max_iterations is None:
         cfg.max_iterations, cfg.chain_total = recipe.total, True
-    cfg.save_interval = min(cfg.save_interval, 25)
+    if save_interval is None:
+        cfg.save_interval = 25
 
 
 def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT_LOG_ROOT,

@@ -82,8 +82,9 @@ def test_presets_and_overrides(train):
     assert (cfg.recipe, cfg.max_iterations) == ("paper", 5000)
     cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--recipe", "none"]))
     assert cfg.recipe is None and cfg.max_iterations == 1500
-    cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--max-iterations", "7"]))
-    assert (cfg.recipe, cfg.max_iterations, cfg.chain_total) == ("omni", 7, False)
+    cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--max-iterations", "7",
+                                                             "--save-interval", "100"]))
+    assert (cfg.recipe, cfg.max_iterations, cfg.chain_total, cfg.save_interval) == ("omni", 7, False, 100)
     assert train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--task", "trot"])).recipe is None
     with pytest.raises(SystemExit, match="no recipe 'fast'"):
         train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--recipe", "fast"]))
