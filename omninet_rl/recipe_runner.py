@@ -90,10 +90,10 @@ def plan_recipe(task: str, robot: str, name: str | None, env_options: dict[str, 
     return RecipePlan(recipe, base, env_cfg_at(recipe, base, start, steps_per_iteration))
 
 
-def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[EnvCfg, int], Any],
-               end: int, env_cfg: EnvCfg | None = None, warm_start: Callable[[Any], Any] | None = None, init_at_random_ep_len: bool = True,
-               log: Callable[[str], None] = print, on_segment: Callable[[list[dict]], None] | None = None
-               ) -> list[dict]:
+def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[EnvCfg, int], Any], end: int,
+               env_cfg: EnvCfg | None = None, warm_start: Callable[[Any], Any] | None = None,
+               init_at_random_ep_len: bool = True, log: Callable[[str], None] = print,
+               on_segment: Callable[[list[dict]], None] | None = None) -> list[dict]:
     """Train ``runner`` through ``recipe`` from its current iteration up to (not including) ``end``.
 
     Args:
