@@ -90,8 +90,7 @@ class OmniJumpEnv(gym.Env):
         self.commands.scale = command_scale(cfg.curriculum, 0)
         self.jump = JumpTracker(cfg.jump, num_envs, self.step_dt, self.robot.nominal_height, self.device)
         self.reward_manager = RewardManager(cfg.rewards, num_envs, self.step_dt, self.device,
-                                            scheduled=set(cfg.reward_weights))
-        self.reward_manager.set_weights(cfg.reward_weights)
+                                            weights=cfg.reward_weights)
         self.termination_manager = TerminationManager(cfg.terminations)
         self._has_schedules = cfg.curriculum != CurriculumCfg()
         self.history = History(

@@ -180,17 +180,20 @@ class RewardManager:
     """Evaluates the weighted terms of a rewards config and keeps per-episode sums per term."""
 
     def __init__(self, rewards_cfg: object, num_envs: int, step_dt: float, device: torch.device,
-                 scheduled: set[str] | frozenset[str] = frozenset()):
-        # copies: a schedule may change a weight during training without touching the config; terms a schedule
-        # sets (``scheduled``) are kept while their weight is still 0
-        self.terms: dict[str, RewardTerm] = {k: dataclasses.replace(t) for k, t in reward_terms(rewards_cfg).items()
-                                             if t.weight != 0.0 or k in scheduled}
-        for name in sorted(set(scheduled) - set(self.terms)):  # a stage adds a term these rewards do not declare
+                 weights: dict[str, float] | None = None):
+        # copies, so the config is never touched; ``weights`` (a recipe stage's, ``EnvCfg.reward_weights``) override
+        # the config's and may add a term it does not declare, with its function's default parameters
+        weights = dict(weights or {})
+        self.terms: dict[str, RewardTerm] = {k: dataclasses.replace(t) for k, t in reward_terms(rewards_cfg).items()}
+        for name in sorted(set(weights) - set(self.terms)):
             func = globals().get(name)
             if not inspect.isfunction(func) or func.__module__ != __name__ or name.startswith("_"):
-                raise ValueError(f"a reward stage sets {name!r}, which is neither in these rewards nor a reward "
-                                 "function of omninet_gym.rewards")
+                raise ValueError(f"reward weight {name!r} names neither a term of these rewards nor a reward function "
+                                 "of omninet_gym.rewards")
             self.terms[name] = RewardTerm(func, 0.0)
+        for name, w in weights.items():
+            self.terms[name].weight = float(w)
+        self.terms = {k: t for k, t in self.terms.items() if t.weight != 0.0}
         self.step_dt = step_dt
         self.episode_sums = {k: torch.zeros(num_envs, device=device) for k in self.terms}
         self._bad_per_term = {k: torch.zeros((), dtype=torch.long, device=device) for k in self.terms}
@@ -221,13 +224,6 @@ class RewardManager:
     def non_finite(self) -> dict[str, int]:
         """Non-finite values per term since construction (terms with none left out)."""
         return {k: int(v) for k, v in self._bad_per_term.items() if int(v)}
-
-    def set_weights(self, weights: dict[str, float]) -> None:
-        """Change the weights of active terms (a training stage); unknown or inactive names raise."""
-        for name, w in weights.items():
-            if name not in self.terms:
-                raise ValueError(f"reward term {name!r} is not active in these rewards; active: {list(self.terms)}")
-            self.terms[name].weight = float(w)
 
     def episode_log(self, env_ids: torch.Tensor, episode_length_s: float) -> dict[str, float]:
         """Mean episode sum per term over ``env_ids`` divided by the episode length (Isaac Lab style); resets

@@ -224,7 +224,7 @@ def test_training_ramps_follow_the_step_counter_from_their_stage_start():
     assert env.reward_manager.terms["yaw_progress"].weight == 2.0 and env.reward_manager.terms["stand_quiet"].weight == -1.0
     assert env.reward_manager.terms["lin_vel_tracking"].weight == 3.0  # the omni stage's weights stay
     env.step(torch.zeros(2, 12))
-    assert float(env.reward_manager.last_terms["yaw_progress"].abs().sum()) >= 0.0
+    assert {"yaw_progress", "lin_vel_progress", "stand_quiet"} <= set(env.reward_manager.last_terms)  # computed
 
 
 def test_progress_terms_pay_linearly_in_the_commanded_sense():

@@ -232,3 +232,17 @@ def test_non_finite_reward_terms_are_counted_logged_and_warned_not_hidden():
     assert torch.isfinite(rew).all() and extras["log"]["Rewards/non_finite"] == 1.0
     assert m.non_finite == {"orientation": 2}
     assert sum("non-finite reward-term values" in str(w.message) for w in caught) == 1
+
+
+def test_reward_weights_override_add_and_drop_terms():
+    """``EnvCfg.reward_weights``: a weight replaces the preset's, a term the preset lacks is added, a zero drops it,
+    an unknown name is refused."""
+    import dataclasses
+
+    cfg = make_cfg("jump", "go2")
+    cfg = dataclasses.replace(cfg, reward_weights={"orientation": -2.0, "stand_quiet": -1.0, "joint_acc": 0.0})
+    m = make_env("jump", "go2", num_envs=2, cfg=cfg).reward_manager
+    assert m.terms["orientation"].weight == -2.0 and m.terms["stand_quiet"].weight == -1.0
+    assert "joint_acc" not in m.terms and cfg.rewards.orientation.weight == -0.8
+    with pytest.raises(ValueError, match="names neither a term"):
+        make_env("jump", "go2", num_envs=1, cfg=dataclasses.replace(cfg, reward_weights={"jump_higher": 1.0}))

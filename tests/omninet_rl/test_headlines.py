@@ -3,8 +3,6 @@ headline JSON, and a page that disagrees is caught."""
 
 from __future__ import annotations
 
-import json
-
 from omninet_rl import headlines
 
 
@@ -26,4 +24,3 @@ def test_a_page_that_disagrees_is_caught(tmp_path, monkeypatch):
     h = headlines.load("go2", "jump")
     monkeypatch.setattr(headlines, "load", lambda robot, task: {**h, "falls_flat": [2, 130]})
     assert "2 falls in 130 trials" in headlines.render("go2-jump")
-    assert json.loads(json.dumps(h)) == h

@@ -53,9 +53,7 @@ def test_every_declared_recipe_runs_stage_by_stage(key, tmp_path, one_thread):
     assert f"stage {len(recipe.stages)}/{len(recipe.stages)}" in out
     ckpt = read_checkpoint(tmp_path / f"model_{recipe.total - 1}.pt")
     assert Recipe.from_dict(ckpt["omninet"][RECIPE_KEY]) == recipe
-    for name, value in recipe.algorithm_at(recipe.total).items():
-        if name == "entropy_coef":
-            assert runner.alg.entropy_coef == value
+    assert runner.alg.entropy_coef == recipe.algorithm_at(recipe.total).get("entropy_coef", 0.01)
 
 
 def test_a_resume_in_the_middle_continues_the_recipe(tmp_path, one_thread):
