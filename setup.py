@@ -1,6 +1,6 @@
 """omninet: omnidirectional, height-commanded quadruped jumping (OmniNet, RA-L 2025) in batched MuJoCo."""
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 setup(
     name="omninet",
@@ -12,13 +12,8 @@ setup(
     python_requires=">=3.10",
     # robots/ is installed as the package ``omninet_robots`` so the top-level namespace stays clean
     packages=[
-        "omninet_gym",
-        "omninet_gym.sim",
-        "omninet_rl",
-        "omninet_rl.rsl",
-        "omninet_robots",
-        "omninet_robots.go2",
-        "omninet_robots.aliengo",
+        *find_packages(include=["omninet_gym", "omninet_gym.*", "omninet_rl", "omninet_rl.*"]),
+        *("omninet_robots" + p[len("robots"):] for p in find_packages(include=["robots", "robots.*"])),
     ],
     package_dir={"omninet_robots": "robots"},
     package_data={"omninet_robots": ["*/*.xml", "*/policies/*.onnx", "*/policies/*.json", "*/policies/*.md", "*/policies/*.pt"]},
@@ -40,15 +35,15 @@ setup(
     ],
     entry_points={
         "console_scripts": [
-            "omninet-train = omninet_rl.train_cli:cli",
-            "omninet-play = omninet_rl.play_cli:main",
+            "omninet-train = omninet_rl.cli.train:cli",
+            "omninet-play = omninet_rl.cli.play:main",
             "omninet-eval = omninet_rl.evaluate:main",
         ],
     },
     extras_require={
         "test": ["pytest>=8"],
         # linters CI runs before the tests (pyright[nodejs] brings its own Node.js, about 200 MB)
-        "dev": ["ruff>=0.6", "pyright[nodejs]==1.1.390"],
+        "dev": ["ruff>=0.6", "pyright[nodejs]==1.1.390", "import-linter==2.17"],
         "video": ["imageio>=2.31", "imageio-ffmpeg>=0.5"],
         # MuJoCo Warp backend (GPU; also runs on Warp's CPU device for tests); versions pinned together
         "warp": ["mujoco-warp==4.0.0", "warp-lang==1.19.0", "mujoco==4.0.0"],

@@ -1,14 +1,14 @@
 """Train an OmniNet jump (or trot) policy: ``python train.py --help`` (installed as ``omninet-train``).
 
-The command line lives in :mod:`omninet_rl.train_cli`; this file keeps ``python train.py`` working from a checkout.
+The command line lives in :mod:`omninet_rl.cli.train`; this file keeps ``python train.py`` working from a checkout.
 """
 
 import os
 
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # before torch is imported (omninet_rl.train_cli says why)
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # before torch is imported (omninet_rl.cli.train says why)
 
-from omninet_rl.train_cli import *  # noqa: F403  (the CLI's names, for scripts and tests that import train)
-from omninet_rl.train_cli import main
+from omninet_rl.cli.train import *  # noqa: F403  (the CLI's names, for scripts and tests that import train)
+from omninet_rl.cli.train import main
 
 if __name__ == "__main__":
     main()

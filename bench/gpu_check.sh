@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One short GPU check of the MuJoCo Warp backend (docs/gpu.md), to run as-is on a machine with a CUDA GPU:
+# One short GPU check of the MuJoCo Warp backend (docs/installation.md), to run as-is on a machine with a CUDA GPU:
 #   1. env-steps/s at 4096 and 16384 envs (bench/sim_throughput.py --backend warp --device cuda)
 #   2. ~50 PPO iterations at 4096 envs (train.py --backend warp --device cuda), for the iteration time
 # Results go to $RESULTS (default: $OUT/gpu_check.txt if $OUT is set, else bench/gpu_check.txt).

@@ -53,7 +53,7 @@ def matmul_peak(dtype: torch.dtype, reps: int = 30) -> float:
 
 
 def profile(num_envs: int, steps: int, precision: str, repeats: int) -> dict[str, Any]:
-    from omninet_rl.adapter import OmniNetRunner
+    from omninet_rl.rsl import OmniNetRunner
 
     cfg = make_train_cfg("cpu", num_envs=num_envs, device="cpu")
     cfg.num_steps_per_env = steps

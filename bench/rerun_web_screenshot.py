@@ -6,7 +6,7 @@
 Needs Debian's ``chromium`` (``apt-get install chromium fonts-dejavu-core``). Rendering is software WebGL
 (SwiftShader), so the viewer streams a recording slowly: wait a minute or more. Not part of the test suite (slow).
 Chromium is driven over the DevTools protocol with a minimal WebSocket client written here (stdlib only).
-The flags are those of ``docs/sources.md`` §S15.
+The flags are those of ``docs/notes/sources.md`` §S15.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Print the per-command results table of docs/results.md from an ``eval.json`` of ``python -m omninet_rl.evaluate``.
+"""Print the per-command results table of docs/notes/results.md from an ``eval.json`` of ``python -m omninet_rl.evaluate``.
 
     python bench/results_table.py eval/jump-go2/eval.json
 

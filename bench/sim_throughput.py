@@ -21,8 +21,8 @@ import torch
 
 import omninet_gym  # noqa: F401  (registers the ids)
 from omninet_gym.env import single_threaded
-from omninet_gym.registry import make_env
-from omninet_gym.tasks import make_cfg
+from omninet_gym.factory import make_env
+from omninet_gym.tasks.presets import make_cfg
 
 
 def _other_load() -> float:

@@ -10,7 +10,7 @@ critic warm-up, rollouts, updates and checkpoint writes are all in it). Besides 
 shows the training-time success rate, the apex error and the episode length from the run's TensorBoard events.
 The time to ``--threshold`` is the wall-clock of the first checkpoint whose trial-mean success reaches it.
 Method-level options (fewer PPO epochs, ...) are kept only if they reach the same success sooner
-(docs/benchmarks.md).
+(docs/notes/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from omninet_rl.eval_commands import EvalCommand
-from omninet_rl.evaluate import EvalCfg, evaluate
-from omninet_rl.policy import load_agent
+from omninet_rl.deploy.policy import load_agent
+from omninet_rl.evaluation import EvalCfg, evaluate
+from omninet_rl.evaluation.commands import EvalCommand
 
 TB_PANELS = (("Jump/success_rate", "training success rate"), ("Jump/apex_error", "apex error at touch-down [m]"),
              ("Train/mean_episode_length", "episode length [steps]"))

@@ -28,7 +28,7 @@ def main() -> None:
                     help="motor model of the env (default: the robot's)")
     ap.add_argument("--robot", default="go2", choices=("go2", "aliengo"))
     a = ap.parse_args()
-    from omninet_rl.policy import load_agent
+    from omninet_rl.deploy.policy import load_agent
 
     agent = load_agent("trained", robot=a.robot, task="trot", checkpoint=None if a.policy.endswith(".onnx") else a.policy,
                        policy=a.policy if a.policy.endswith(".onnx") else None)

@@ -107,7 +107,7 @@ def run_rollout(runner: Any, device: str) -> dict[str, float]:
 
 def bench_one(args: argparse.Namespace, precision: str, fused: bool = True, epochs: int = 5, mini_batches: int = 4,
               rollout: str = "fp32") -> dict[str, Any]:
-    from omninet_rl.adapter import OmniNetRunner
+    from omninet_rl.rsl import OmniNetRunner
 
     cfg = make_train_cfg("paper", num_envs=args.num_envs, device=args.device, task=args.task, robot=args.robot)
     cfg.num_steps_per_env = args.steps

@@ -1,7 +1,7 @@
 """Typed configuration tree of the batched env (one dataclass per concern, numbers cite their source).
 
 The task presets that fill these in (the paper's jump task, the trot task, per robot) are in
-``omninet_gym.tasks``. Every field has a short docstring; units are SI.
+``omninet_gym.tasks.presets``. Every field has a short docstring; units are SI.
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ class SimCfg:
     dt: float = 0.005
     """Physics timestep [s] (authors' sim dt)."""
     decimation: int = 4
-    """Physics substeps per policy step: 4 x 5 ms = 50 Hz policy (docs/sources.md §S1, §S11 #14)."""
+    """Physics substeps per policy step: 4 x 5 ms = 50 Hz policy (docs/notes/sources.md §S1, §S11 #14)."""
     cone: str = "pyramidal"
-    """Friction cone: ``pyramidal`` is 2x faster than ``elliptic`` while hopping and as stable (docs/simulation.md)."""
+    """Friction cone: ``pyramidal`` is 2x faster than ``elliptic`` while hopping and as stable (docs/notes/design.md)."""
     impratio: float = 100.0
     """Frictional-to-normal impedance ratio; high values suppress slip at landing."""
     iterations: int = 100
@@ -59,7 +59,7 @@ class TerrainCfg:
 
 @dataclass
 class CommandsCfg:
-    """Command sampling: v_x, v_y, yaw rate and jump height (docs/sources.md §S3, §S11 #7)."""
+    """Command sampling: v_x, v_y, yaw rate and jump height (docs/notes/sources.md §S3, §S11 #7)."""
 
     resampling_time_s: float = 10.0
     """Commands are redrawn every this many seconds of an episode, and at every reset."""
@@ -132,7 +132,7 @@ class ActionsCfg:
 
 @dataclass
 class ObservationsCfg:
-    """Observation groups and their scales (docs/sources.md §S2)."""
+    """Observation groups and their scales (docs/notes/sources.md §S2)."""
 
     ang_vel_scale: float = 0.25
     """Scale of the body angular velocity."""
@@ -148,7 +148,7 @@ class ObservationsCfg:
     """Frames H in the estimator's history (paper: 20 -> 920 inputs)."""
     estimator_xy: str = "spawn"
     """Frame of the estimator target's base (x, y): ``spawn`` = world displacement from the episode's spawn point
-    (docs/sources.md §S11 #9); ``window`` = displacement over the history window, in the current heading frame (what
+    (docs/notes/sources.md §S11 #9); ``window`` = displacement over the history window, in the current heading frame (what
     a 20-frame history can actually reveal; spawn-relative x, y grow with every step walked)."""
     scan_size: tuple[int, int] = (17, 11)
     """Height-scan points along body x and y (187 points, paper: 1.6 m x 1.0 m)."""
@@ -178,7 +178,7 @@ class JumpCfg:
 
 @dataclass
 class TerminationsCfg:
-    """When an episode ends early (paper III-A; docs/sources.md §S6, §S11 #18)."""
+    """When an episode ends early (paper III-A; docs/notes/sources.md §S6, §S11 #18)."""
 
     contact_bodies: tuple[str, ...] = ("trunk", "hip", "thigh", "calf")
     """Body groups whose ground contact terminates (paper: trunk, thigh, calf, hip)."""
@@ -192,7 +192,7 @@ class TerminationsCfg:
 
 @dataclass
 class DomainRandCfg:
-    """Domain randomisation (paper Table II, plus the authors' extras of docs/sources.md §S6)."""
+    """Domain randomisation (paper Table II, plus the authors' extras of docs/notes/sources.md §S6)."""
 
     payload: bool = True
     """Add a payload to the base mass at start-up."""
@@ -290,7 +290,7 @@ class EnvCfg:
     robot: str
     """Robot name from ``omninet_robots.ROBOTS``."""
     rewards: Any
-    """A rewards dataclass whose fields are ``RewardTerm`` (``omninet_gym.tasks``)."""
+    """A rewards dataclass whose fields are ``RewardTerm`` (``omninet_gym.tasks.presets``)."""
     sim: SimCfg = field(default_factory=SimCfg)
     terrain: TerrainCfg = field(default_factory=TerrainCfg)
     commands: CommandsCfg = field(default_factory=CommandsCfg)
@@ -302,13 +302,13 @@ class EnvCfg:
     curriculum: CurriculumCfg = field(default_factory=CurriculumCfg)
     reward_weights: dict[str, float] = field(default_factory=dict)
     """Weights on top of ``rewards`` by term name (a recipe stage's): a term ``rewards`` lacks is added with its
-    ``omninet_gym.rewards`` function's default parameters."""
+    ``omninet_gym.mdp.rewards`` function's default parameters."""
     pose_targets: Any = None
-    """``omninet_gym.kinematics.IKTargetsCfg`` of the three joint-angle terms; None: the robot's defaults."""
+    """``omninet_gym.mdp.kinematics.IKTargetsCfg`` of the three joint-angle terms; None: the robot's defaults."""
     motor: str | None = None
     """Motor model (``omninet_robots.MOTORS``; None: the robot's ``default_motor``, ``unitree`` on the Go2):
     ``unitree`` = the vendor's torque-speed curve (full torque to a knee speed, then linear to zero); ``dcmotor`` =
     torque falls linearly with joint speed from the URDF effort to zero at the URDF velocity limit; ``ideal`` = full
-    peak torque at any speed. ``omninet_gym.motors``."""
+    peak torque at any speed. ``omninet_gym.sim.motors``."""
     backend: str = "cpu"
     """Simulation backend: ``cpu`` (MuJoCo batch on native threads) or ``warp`` (MuJoCo Warp)."""

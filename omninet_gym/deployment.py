@@ -14,10 +14,10 @@ from typing import Any
 
 from omninet_robots import FOOT_NAMES, JOINT_NAMES, get_robot
 
-from .commands import COMMAND_NAMES
-from .config import EnvCfg
-from .motors import MotorLimits
-from .observations import ESTIMATE_LAYOUT, POLICY_DIM, POLICY_LAYOUT, layout_slices
+from omninet_gym.config import EnvCfg
+from omninet_gym.mdp.commands import COMMAND_NAMES
+from omninet_gym.mdp.observations import ESTIMATE_LAYOUT, POLICY_DIM, POLICY_LAYOUT, layout_slices
+from omninet_gym.sim.motors import MotorLimits
 
 FORMAT = 2
 """Version of this layout (2: motor model, offsets, clips and the history fill are stated)."""

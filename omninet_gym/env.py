@@ -2,7 +2,7 @@
 
 Isaac Lab / mjlab conventions: torch tensors of shape (num_envs, ...), ``step`` returns
 ``(obs, reward, terminated, truncated, extras)`` and resets finished envs itself (the returned obs of a reset
-env is its first obs of the new episode). ``omninet_rl.adapter`` turns this into rsl-rl's ``VecEnv``.
+env is its first obs of the new episode). ``omninet_rl.rsl`` turns this into rsl-rl's ``VecEnv``.
 """
 
 from __future__ import annotations
@@ -18,22 +18,23 @@ import torch
 from omninet_robots import JOINT_NAMES, get_robot
 from tensordict import TensorDict
 
-from .commands import CommandManager
-from .config import CurriculumCfg, EnvCfg
-from .curriculum import assist_fraction, assist_velocity, command_scale
-from .deployment import deployment_info
-from .jump import JumpTracker
-from .kinematics import IKTargetsCfg, LegKinematics, phase_pose_targets
-from .motors import motor_limits
-from .observations import POLICY_LAYOUT, HeightScan, History, estimator_target, policy_obs
-from .randomization import DomainRandomizer
-from .rewards import RewardManager
-from .robot_state import RobotState
-from .sim import make_backend
-from .sim.memory import check_num_envs
-from .terminations import TerminationManager
-from .terrain import prepare_terrain
-from .torch_utils import normalize_device, single_threaded
+from omninet_gym.config import CurriculumCfg, EnvCfg
+from omninet_gym.deployment import deployment_info
+from omninet_gym.mdp.commands import CommandManager
+from omninet_gym.mdp.curriculum import assist_fraction, assist_velocity, command_scale
+from omninet_gym.mdp.jump import JumpTracker
+from omninet_gym.mdp.kinematics import IKTargetsCfg, LegKinematics, phase_pose_targets
+from omninet_gym.mdp.observations import POLICY_LAYOUT, HeightScan, History, estimator_target, policy_obs
+from omninet_gym.mdp.randomization import DomainRandomizer
+from omninet_gym.mdp.rewards import RewardManager
+from omninet_gym.mdp.robot_state import RobotState
+from omninet_gym.mdp.terminations import TerminationManager
+from omninet_gym.render import FrameRenderer
+from omninet_gym.sim import make_backend
+from omninet_gym.sim.memory import check_num_envs
+from omninet_gym.sim.motors import motor_limits
+from omninet_gym.sim.terrain import prepare_terrain
+from omninet_gym.utils.torch_ops import normalize_device, single_threaded
 
 OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_scan")
 """Observation group names, in the order they appear in the TensorDict."""
@@ -75,7 +76,7 @@ class OmniJumpEnv(gym.Env):
         self.backend = make_backend(cfg.backend, model, num_envs, self.device, cfg.sim.nthread)
         self.model = model
         self.motor_limits = motor_limits(model)
-        """Stall torque and no-load speed per joint (``omninet_gym.motors``)."""
+        """Stall torque and no-load speed per joint (``omninet_gym.sim.motors``)."""
         idx = self.backend.index
         self.joint_range = torch.as_tensor(idx.joint_range, dtype=torch.float32, device=self.device)
         self.default_joint_pos = torch.tensor(self.robot.default_joint_pos, dtype=torch.float32, device=self.device)
@@ -105,7 +106,7 @@ class OmniJumpEnv(gym.Env):
         self.last_action = torch.zeros(n, 12, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)
         self.leg_kinematics = LegKinematics.from_spec(self.robot)
-        """Closed-form leg FK/IK (``omninet_gym.kinematics``): spawns place their lowest foot on the ground."""
+        """Closed-form leg FK/IK (``omninet_gym.mdp.kinematics``): spawns place their lowest foot on the ground."""
         self.xy_history = History(n, cfg.observations.history_length, 2, dev)
         """Base (x, y) of the frames in the history window, oldest first (``estimator_xy="window"``)."""
         self.common_step_counter = 0
@@ -149,7 +150,7 @@ class OmniJumpEnv(gym.Env):
 
     def _pose_targets(self) -> dict[str, torch.Tensor]:
         """Target joint angles of the three joint-angle reward terms, computed once at start-up by the closed-form
-        IK of the configured body-frame foot positions (paper eq. 6, ``omninet_gym.kinematics``)."""
+        IK of the configured body-frame foot positions (paper eq. 6, ``omninet_gym.mdp.kinematics``)."""
         cfg = self.cfg.pose_targets or IKTargetsCfg.for_robot(self.robot.name)
         q = phase_pose_targets(self.robot, cfg)
         t = lambda v: torch.tensor(v, dtype=torch.float32, device=self.device)  # noqa: E731
@@ -266,7 +267,6 @@ class OmniJumpEnv(gym.Env):
         if self.render_mode is None:
             return None
         if self._renderer is None:
-            from .render import FrameRenderer
 
             self._renderer = FrameRenderer(self.model)
         return self._renderer.render(self.state, 0)
@@ -321,7 +321,7 @@ class OmniJumpEnv(gym.Env):
             log["Jump/aerial_time"] = float(self.jump.air_time[td].mean())
 
     def _curriculum(self) -> None:
-        """Advance the training ramps (``omninet_gym.curriculum``): command scale and take-off assist."""
+        """Advance the training ramps (``omninet_gym.mdp.curriculum``): command scale and take-off assist."""
         c = self.cfg.curriculum
         self.commands.scale = command_scale(c, self.common_step_counter)
         frac = assist_fraction(c, self.common_step_counter)

@@ -7,13 +7,13 @@ A :class:`Recipe` starts from a task preset (``env_options``: the ``gym.make`` k
 * ``env``: ``EnvCfg`` fields by dotted path (``"commands.lin_vel_x"``, ``"terrain.type"``,
   ``"randomization.stand_pose_start_fraction"``, ...): command ranges, start-state mix, terrain;
 * ``command_ramp`` / ``takeoff_assist``: the command curriculum and the annealed take-off assist
-  (``omninet_gym.curriculum``), both counted from the stage's start;
+  (``omninet_gym.mdp.curriculum``), both counted from the stage's start;
 * ``algorithm``: ``omninet_rl.config.AlgorithmCfg`` fields (entropy bonus, learning rate, ...);
-* ``warm_start``: the demonstration warm start (``omninet_rl.warmstart``) before the stage's first iteration.
+* ``warm_start``: the demonstration warm start (``omninet_rl.training.warmstart``) before the stage's first iteration.
 
 The env of an iteration is :func:`env_cfg_at`: a pure function of the recipe and the iteration, so a run resumes
 anywhere. Iterations become env steps through the runner's own rollout length (``steps_per_iteration``). The
-mechanism that runs a recipe is ``omninet_rl.recipe_runner``; the declared recipes are ``omninet_gym.recipes``.
+mechanism that runs a recipe is ``omninet_rl.training.recipe``; the declared recipes are ``omninet_gym.tasks.<task>.config.<robot>``.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from . import rewards as reward_functions
-from .config import EnvCfg
+from omninet_gym.config import EnvCfg
+from omninet_gym.mdp import rewards as reward_functions
 
 ENV_SECTIONS: tuple[str, ...] = ("commands", "randomization", "terrain", "terminations", "jump", "actions")
 """``EnvCfg`` sections a stage's ``env`` deltas may change (the curriculum has its typed stage fields)."""
@@ -63,7 +63,7 @@ class Stage:
     why: str
     """One line: what the stage is for, and where it departs from the paper's Table I, why."""
     rewards: Mapping[str, float] = field(default_factory=dict)
-    """Reward-term weights (``omninet_gym.rewards`` function names)."""
+    """Reward-term weights (``omninet_gym.mdp.rewards`` function names)."""
     env: Mapping[str, Any] = field(default_factory=dict)
     """``EnvCfg`` fields by dotted path in ``ENV_SECTIONS``."""
     command_ramp: CommandRamp | None = None
@@ -172,7 +172,7 @@ def _set_path(cfg: EnvCfg, path: str, value: Any) -> EnvCfg:
 
 
 def reward_function_names() -> set[str]:
-    """Names a stage's ``rewards`` may use: the public reward functions of ``omninet_gym.rewards``."""
+    """Names a stage's ``rewards`` may use: the public reward functions of ``omninet_gym.mdp.rewards``."""
     return {n for n, f in vars(reward_functions).items() if inspect.isfunction(f)
             and f.__module__ == reward_functions.__name__ and not n.startswith("_")}
 
@@ -183,7 +183,7 @@ def env_cfg_at(recipe: Recipe, base: EnvCfg, iteration: int, steps_per_iteration
 
     Args:
         recipe: the recipe.
-        base: the env config of ``recipe.env_options`` (``omninet_gym.registry.make_env_cfg``).
+        base: the env config of ``recipe.env_options`` (``omninet_gym.factory.make_env_cfg``).
         iteration: a learning iteration >= 0 (past ``recipe.total`` the last stage goes on).
         steps_per_iteration: the runner's rollout length (policy steps per env and iteration).
 
@@ -200,7 +200,7 @@ def env_cfg_at(recipe: Recipe, base: EnvCfg, iteration: int, steps_per_iteration
         for name, weight in s.rewards.items():
             if name not in valid_rewards:
                 raise ValueError(f"recipe {recipe.name}: stage {s.name} weights {name!r}, not a reward function of "
-                                 "omninet_gym.rewards")
+                                 "omninet_gym.mdp.rewards")
             cfg.reward_weights[name] = float(weight)
         for path, value in s.env.items():
             cfg = _set_path(cfg, path, value)

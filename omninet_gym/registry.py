@@ -1,146 +1,124 @@
-"""Gymnasium registration of the omninet tasks and the factory ``gym.make`` calls."""
+"""The registry of omninet's tasks and recipes: what each registered id builds, and the declared recipes.
+
+The task folders (``omninet_gym.tasks.<task>.config.<robot>``) declare their env configs and recipes and call
+:func:`register_task` / :func:`register_recipe` beside them; importing :mod:`omninet_gym` imports them all. This
+module holds only the tables and their lookups (it imports no task), so every layer can read it.
+"""
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
-from omninet_robots import ROBOTS, get_robot
+from omninet_robots import ROBOTS
 
-from .config import CurriculumCfg, EnvCfg
-from .env import OmniJumpEnv
-from .recipe import env_cfg_at
-from .recipes import RECIPE_IDS, get_recipe
-from .tasks import TASKS, make_cfg, with_terminations
-from .variants import VARIANTS, _Play, variant_cfg
+from omninet_gym.config import EnvCfg
+from omninet_gym.recipe import Recipe
 
-TASK_IDS: dict[str, tuple[str, str, bool]] = {
-    **{env_id: (cls().task, cls().robot, issubclass(cls, _Play)) for env_id, cls in VARIANTS.items()},
-    **{env_id: (task, robot, play) for env_id, (task, robot, _, play) in RECIPE_IDS.items()},
-}
-"""Registered ids -> (task, robot, play variant)."""
+ENTRY_POINT = "omninet_gym.factory:make_env"
+"""What ``gym.make`` calls for every omninet id (with the entry's task, robot, play and recipe as keywords)."""
+VECTOR_ENTRY_POINT = "omninet_gym.wrappers:make_vec_env"
+"""What ``gym.make_vec`` calls (a numpy view of the batched env)."""
 
-_MAKE_KWARGS = ("num_envs", "device", "seed", "cfg", "backend", "terrain", "rewards", "estimator_xy", "terminations",
-                "commands", "motor", "render_mode", "recipe")
+
+class TaskEntry(NamedTuple):
+    """One registered id."""
+
+    task: str
+    """Task name (``jump``, ``trot``)."""
+    robot: str
+    """Robot name (``omninet_robots.ROBOTS``)."""
+    play: bool
+    """A -Play variant: hour-long episodes, no randomisation, commands held."""
+    cfg_cls: type
+    """The declared :class:`~omninet_gym.config.EnvCfg` subclass the id builds."""
+    recipe: str | None
+    """The recipe whose final env the id builds (the ``-Omni`` ids), or None for the declared config."""
+
+
+TASK_IDS: dict[str, TaskEntry] = {}
+"""Registered id -> its entry, filled by the task folders."""
+RECIPES: dict[tuple[str, str, str], Recipe] = {}
+"""(task, robot, recipe name) -> the declared recipe, filled by the task folders."""
+DEFAULT_RECIPE: dict[tuple[str, str], str] = {}
+"""(task, robot) -> the recipe ``train.py`` runs when none is named."""
+
+
+def register_task(env_id: str, cfg_cls: type, *, play: bool = False, recipe: Recipe | None = None) -> None:
+    """Register ``env_id`` with gymnasium and in :data:`TASK_IDS`.
+
+    Args:
+        env_id: The id, e.g. ``"OmniJump-Go2-v0"``.
+        cfg_cls: Its declared config class; ``cfg_cls()`` is the env it builds (``task`` and ``robot`` are read
+            from its defaults).
+        play: Whether it is a -Play variant.
+        recipe: Build the env ``recipe`` ends on instead (see ``omninet_gym.factory.recipe_env_cfg``).
+    """
+    if not (isinstance(cfg_cls, type) and issubclass(cfg_cls, EnvCfg)):
+        raise TypeError(f"{env_id}: cfg_cls must be an EnvCfg subclass, got {cfg_cls!r}")
+    probe = cfg_cls()
+    entry = TaskEntry(probe.task, probe.robot, play, cfg_cls, recipe.name if recipe is not None else None)
+    if env_id in TASK_IDS and TASK_IDS[env_id] != entry:
+        raise ValueError(f"{env_id} is already registered as {TASK_IDS[env_id]}")
+    TASK_IDS[env_id] = entry
+    if env_id in gym.registry:
+        return
+    kwargs: dict[str, Any] = {"task": entry.task, "robot": entry.robot, "play": play}
+    if entry.recipe is not None:
+        kwargs["recipe"] = entry.recipe
+    gym.register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT, kwargs=kwargs,
+                 disable_env_checker=True, order_enforce=False)
+
+
+def register_recipe(recipe: Recipe, default: bool = False) -> None:
+    """Declare ``recipe`` for its task and robot (``default``: the one ``train.py`` runs when none is named)."""
+    RECIPES[(recipe.task, recipe.robot, recipe.name)] = recipe
+    if default:
+        DEFAULT_RECIPE[(recipe.task, recipe.robot)] = recipe.name
+
+
+def task_names() -> list[str]:
+    """The registered task names."""
+    return sorted({e.task for e in TASK_IDS.values()})
 
 
 def task_id(task: str, robot: str, play: bool = False) -> str:
-    """The registered id of ``task`` on ``robot``, e.g. ``task_id("jump", "go2") == "OmniJump-Go2-v0"``."""
-    if task not in TASKS:
-        raise ValueError(f"unknown task {task!r}; valid tasks: {list(TASKS)}")
-    if robot not in ROBOTS:
-        raise ValueError(f"unknown robot {robot!r}; valid robots: {sorted(ROBOTS)}")
-    for k, v in TASK_IDS.items():
-        if v == (task, robot, play) and k not in RECIPE_IDS:
-            return k
+    """The registered id of ``task``'s declared config on ``robot``: ``task_id("jump", "go2") == "OmniJump-Go2-v0"``."""
+    for env_id, e in TASK_IDS.items():
+        if (e.task, e.robot, e.play) == (task, robot, play) and e.recipe is None:
+            return env_id
+    _raise_unknown(task, robot)
     raise ValueError(f"no registered id for task={task!r} robot={robot!r} play={play}")
 
 
-def make_env_cfg(
-    task: str,
-    robot: str,
-    play: bool = False,
-    backend: str | None = None,
-    terrain: str | None = None,
-    rewards: str | None = None,
-    estimator_xy: str | None = None,
-    terminations: str | None = None,
-    commands: str | None = None,
-    motor: str | None = None,
-) -> EnvCfg:
-    """The declared config of ``task`` on ``robot`` with the named parts swapped in: ``rewards`` (a
-    ``tasks.REWARD_PRESETS`` name), ``commands`` (a ``tasks.COMMAND_STAGES`` name), ``terminations`` (a key of
-    ``tasks.TERMINATION_SETS``), ``estimator_xy``, ``terrain``, ``backend`` and ``motor`` (``omninet_robots.MOTORS``)."""
-    cfg = make_cfg(task, robot, rewards=rewards, play=play, commands=commands or "full")
-    return override_cfg(cfg, backend=backend, terrain=terrain, estimator_xy=estimator_xy, terminations=terminations,
-                        motor=motor)
+def variant_cfg(task: str, robot: str, play: bool = False) -> EnvCfg:
+    """A fresh declared config of ``task`` on ``robot`` (its -Play variant with ``play``)."""
+    return TASK_IDS[task_id(task, robot, play)].cfg_cls()
 
 
-def recipe_env_cfg(task: str, robot: str, recipe: str | None = None, play: bool = False) -> EnvCfg:
-    """The env ``recipe`` (None: the task's default) trains its policy on at its last iteration, its ramps done
-    (commands at full scale, no take-off assist); ``play``: with the -Play variant's episodes, randomisation and
-    held commands (no stand starts)."""
-    r = get_recipe(task, robot, recipe)
-    cfg = env_cfg_at(r, make_env_cfg(task, robot, **r.env_options), r.total - 1, 1)
-    cfg = dataclasses.replace(cfg, curriculum=CurriculumCfg())
-    if play:
-        p = variant_cfg(task, robot, play=True)
-        cfg = dataclasses.replace(
-            cfg, randomization=p.randomization,
-            terminations=dataclasses.replace(cfg.terminations, episode_length_s=p.terminations.episode_length_s),
-            commands=dataclasses.replace(cfg.commands, resampling_time_s=p.commands.resampling_time_s,
-                                         stand_start_probability=0.0))
-    return cfg
+def get_recipe(task: str, robot: str, name: str | None = None) -> Recipe:
+    """The declared recipe ``name`` (None: the default) of ``task`` on ``robot``.
+
+    Raises:
+        ValueError: naming the valid recipes, when the task has none or ``name`` is unknown.
+    """
+    valid = sorted(n for t, r, n in RECIPES if (t, r) == (task, robot))
+    if not valid:
+        _raise_unknown(task, robot)
+        raise ValueError(f"the {task} task has no recipes on {robot} (it trains from its preset); recipes: "
+                         f"{sorted(RECIPES)}")
+    name = name or DEFAULT_RECIPE.get((task, robot))
+    if name is None or (task, robot, name) not in RECIPES:
+        raise ValueError(f"no recipe {name!r} for {task} on {robot}; valid: {valid}")
+    return RECIPES[(task, robot, name)]
 
 
-def override_cfg(cfg: EnvCfg, backend: str | None = None, terrain: str | None = None, estimator_xy: str | None = None,
-                 terminations: str | None = None, motor: str | None = None) -> EnvCfg:
-    """``cfg`` with the parts given (None: kept) replaced; see :func:`make_env_cfg`."""
-    if backend is not None:
-        cfg = dataclasses.replace(cfg, backend=backend)
-    if motor is not None:
-        cfg = dataclasses.replace(cfg, motor=get_robot(cfg.robot).motor(motor))
-    if terrain is not None:
-        cfg = dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, type=terrain))
-    if estimator_xy is not None:
-        cfg = dataclasses.replace(cfg, observations=dataclasses.replace(cfg.observations, estimator_xy=estimator_xy))
-    if terminations is not None:
-        cfg = with_terminations(cfg, terminations)
-    return cfg
+def _raise_unknown(task: str, robot: str) -> None:
+    if task not in task_names():
+        raise ValueError(f"unknown task {task!r}; valid tasks: {task_names()}")
+    if robot not in ROBOTS:
+        raise ValueError(f"unknown robot {robot!r}; valid robots: {sorted(ROBOTS)}")
 
 
-def make_env(
-    task: str,
-    robot: str,
-    play: bool = False,
-    num_envs: int = 1,
-    device: str = "cpu",
-    seed: int | None = 0,
-    cfg: EnvCfg | None = None,
-    backend: str | None = None,
-    terrain: str | None = None,
-    rewards: str | None = None,
-    estimator_xy: str | None = None,
-    terminations: str | None = None,
-    commands: str | None = None,
-    motor: str | None = None,
-    render_mode: str | None = None,
-    recipe: str | None = None,
-    **unknown: Any,
-) -> OmniJumpEnv:
-    """Build an env: ``cfg`` overrides the preset entirely; ``backend``, ``terrain``, ``rewards``,
-    ``estimator_xy``, ``terminations`` (a key of ``tasks.TERMINATION_SETS``) and ``commands`` (a command stage of
-    ``tasks.COMMAND_STAGES``) and ``motor`` (``omninet_robots.MOTORS``) override parts; ``recipe`` starts from the
-    env that recipe ends on (:func:`recipe_env_cfg`, the ``-Omni`` ids)."""
-    if unknown:
-        raise TypeError(f"unknown arguments {sorted(unknown)}; valid: {list(_MAKE_KWARGS)}")
-    if cfg is None and recipe is not None:
-        if rewards is not None or commands is not None:
-            raise ValueError("pass either recipe or rewards/commands, not both")
-        cfg = recipe_env_cfg(task, robot, recipe, play)
-    elif cfg is None:
-        cfg = make_env_cfg(task, robot, play=play, rewards=rewards, commands=commands)
-    elif rewards is not None or commands is not None:
-        raise ValueError("pass either cfg or rewards/commands, not both")
-    cfg = override_cfg(cfg, backend=backend, terrain=terrain, estimator_xy=estimator_xy, terminations=terminations,
-                       motor=motor)
-    return OmniJumpEnv(cfg, num_envs=num_envs, device=device, seed=seed, render_mode=render_mode)
-
-
-def register_all() -> None:
-    """Register every id of ``TASK_IDS`` with gymnasium (idempotent)."""
-    for env_id, (task, robot, play) in TASK_IDS.items():
-        if env_id in gym.registry:
-            continue
-        kwargs: dict[str, Any] = {"task": task, "robot": robot, "play": play}
-        if env_id in RECIPE_IDS:
-            kwargs["recipe"] = RECIPE_IDS[env_id][2]
-        gym.register(
-            id=env_id,
-            entry_point="omninet_gym.registry:make_env",
-            vector_entry_point="omninet_gym.wrappers:make_vec_env",
-            kwargs=kwargs,
-            disable_env_checker=True,
-            order_enforce=False,
-        )
+__all__ = ["DEFAULT_RECIPE", "RECIPES", "TASK_IDS", "TaskEntry", "get_recipe", "register_recipe", "register_task",
+           "task_id", "task_names", "variant_cfg"]

@@ -63,7 +63,7 @@ class FrameRenderer:
         place_camera(self.cam, camera, np.zeros(3), self.base_body)
 
     def render(self, state: Any, index: int = 0) -> np.ndarray:
-        """The frame of robot ``index`` of ``state`` (an ``omninet_gym.robot_state.RobotState``)."""
+        """The frame of robot ``index`` of ``state`` (an ``omninet_gym.mdp.robot_state.RobotState``)."""
         d = self.data
         d.qpos[:3] = state.base_pos[index].cpu().numpy()
         d.qpos[3:7] = state.base_quat[index].cpu().numpy()

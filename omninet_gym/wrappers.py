@@ -19,7 +19,8 @@ import numpy as np
 import torch
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from .env import OmniJumpEnv
+from omninet_gym.env import OmniJumpEnv
+from omninet_gym.factory import make_env
 
 
 def _numpy_obs(obs: Any) -> dict[str, np.ndarray]:
@@ -102,8 +103,6 @@ class SingleEnv(gym.Env):
 
 def make_vec_env(num_envs: int = 1, **kwargs: Any) -> NumpyVectorEnv:
     """``gym.make_vec``'s entry point: the registered env at ``num_envs`` robots, seen through :class:`NumpyVectorEnv`."""
-    from .registry import make_env
-
     return NumpyVectorEnv(make_env(num_envs=num_envs, **kwargs))
 
 

@@ -1,17 +1,17 @@
 """OmniNet learner: height estimator + β-weighted PPO on rsl-rl-lib 5.5.1, checkpoints, export.
 
-Light to import: the rsl-rl-facing names (``OmniNetRunner`` and friends, from :mod:`omninet_rl.adapter`) load on
-first access, so :mod:`omninet_rl.estimator` and :mod:`omninet_rl.config` work without importing rsl_rl.
+Light to import: the rsl-rl-facing names (``OmniNetRunner`` and friends, from :mod:`omninet_rl.rsl`) load on
+first access, so :mod:`omninet_rl.modules.estimator` and :mod:`omninet_rl.config` work without importing rsl_rl.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from .config import AlgorithmCfg, NetworkCfg, TrainCfg, make_train_cfg
-from .estimator import ESTIMATE_NAMES, OBS_VARIANTS, HeightEstimator, regression_loss
+from omninet_rl.config import AlgorithmCfg, NetworkCfg, TrainCfg, make_train_cfg
+from omninet_rl.modules.estimator import ESTIMATE_NAMES, OBS_VARIANTS, HeightEstimator, regression_loss
 
-_ADAPTER_NAMES = ("EstimatorActorModel", "EstimatorPPO", "OmniNetRunner", "OmniNetVecEnv", "load_policy")
+_RSL_NAMES = ("EstimatorActorModel", "EstimatorPPO", "OmniNetRunner", "OmniNetVecEnv", "load_policy")
 
 __all__ = [
     "ESTIMATE_NAMES",
@@ -31,8 +31,8 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    if name in _ADAPTER_NAMES:
-        from . import adapter
+    if name in _RSL_NAMES:
+        from omninet_rl import rsl
 
-        return getattr(adapter, name)
+        return getattr(rsl, name)
     raise AttributeError(f"module 'omninet_rl' has no attribute {name!r}")

@@ -7,6 +7,7 @@ so it can be checked on load and exported without building an env.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import os
 import re
@@ -224,7 +225,6 @@ def to_plain(x: Any) -> Any:
 
 def main(argv: list[str] | None = None) -> int:
     """CLI: ``python -m omninet_rl.checkpoints slim SRC DST`` writes a weights-only copy of a checkpoint."""
-    import argparse
 
     p = argparse.ArgumentParser(prog="python -m omninet_rl.checkpoints", description=main.__doc__)
     sub = p.add_subparsers(dest="cmd", required=True)

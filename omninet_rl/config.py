@@ -13,10 +13,10 @@ from typing import Any
 
 from omninet_robots import ROBOTS as ROBOT_SPECS
 
-from .estimator import OBS_VARIANTS, estimate_index
+from omninet_rl.modules.estimator import OBS_VARIANTS, estimate_index
 
 TASKS: tuple[str, ...] = ("jump", "trot")
-"""Task names (the same as ``omninet_gym.tasks.TASKS``; kept here so this module imports without MuJoCo, and a test
+"""Task names (the same as ``omninet_gym.registry.task_names()``; kept here so this module imports without MuJoCo, and a test
 checks the two agree)."""
 ROBOTS: tuple[str, ...] = tuple(ROBOT_SPECS)
 """Robot names: the specs of ``omninet_robots``."""
@@ -25,10 +25,11 @@ PRESETS = ("paper", "cpu", "trot")
 PRESET_TASKS = {"trot": "trot"}
 """Presets that train one task only."""
 
-ALGORITHM_CLASS = "omninet_rl.adapter:EstimatorPPO"
-ACTOR_CLASS = "omninet_rl.adapter:EstimatorActorModel"
-SYMMETRY_FUNC = "omninet_rl.symmetry:mirror_augment"
-CRITIC_CLASS = "rsl_rl.models:MLPModel"
+ALGORITHM_CLASS = "omninet.EstimatorPPO"
+ACTOR_CLASS = "omninet.EstimatorActorModel"
+SYMMETRY_FUNC = "omninet.mirror_augment"
+CRITIC_CLASS = "rsl_rl.MLPModel"
+"""Registry keys of the classes the rsl-rl config names (``omninet_rl.rsl.registry``): checkpoints store these."""
 
 
 @dataclass
@@ -44,9 +45,9 @@ class NetworkCfg:
     estimator_hidden_dims: list[int] = field(default_factory=lambda: [258, 128])
     """Estimator hidden layers; paper [258, 128, 10]."""
     estimator_activation: str = "relu"
-    """Estimator hidden activation (paper: ReLU); the 10-output head is linear (docs/sources.md §S11 #9)."""
+    """Estimator hidden activation (paper: ReLU); the 10-output head is linear (docs/notes/sources.md §S11 #9)."""
     init_std: float = 1.0
-    """Initial std of the Gaussian policy (authors' init_noise_std, docs/sources.md §S7)."""
+    """Initial std of the Gaussian policy (authors' init_noise_std, docs/notes/sources.md §S7)."""
     obs_normalization: bool = True
     """Running mean/std normalisation of the actor's o_t and of the critic input (rsl-rl EmpiricalNormalization)."""
     history_normalization: bool = True
@@ -55,7 +56,7 @@ class NetworkCfg:
 
 @dataclass
 class AlgorithmCfg:
-    """PPO hyper-parameters (docs/sources.md §S7, the authors' legged_gym values) plus the estimator weight β."""
+    """PPO hyper-parameters (docs/notes/sources.md §S7, the authors' legged_gym values) plus the estimator weight β."""
 
     estimator_beta: float = 0.5
     """β of eq. 4: Loss = β·L_reg + (1−β)·L_policy (paper: 0.5)."""
@@ -88,14 +89,14 @@ class AlgorithmCfg:
     use_mixed_precision: bool = False
     """bf16 autocast for the update's forward pass (rsl-rl 5.5.1); ~2x faster on a CPU with AMX."""
     symmetry: bool = False
-    """rsl-rl's left/right mirror data augmentation (``omninet_rl.symmetry``): every mini-batch also trains on its
+    """rsl-rl's left/right mirror data augmentation (``omninet_rl.modules.symmetry``): every mini-batch also trains on its
     mirrored copy (twice the samples per simulated step, twice the update cost)."""
     rollout_mixed_precision: bool = False
     """bf16 autocast for the rollout's policy and value inference too (actions, values and log-probs stored in
     fp32); the update then compares log-probs computed at the same precision."""
     fused_optimizer: bool = True
     """Adam's fused kernel (``torch.optim.Adam(fused=True)``): the same update rule in one pass over the parameters
-    instead of a loop of small ops (docs/benchmarks.md: about 4x faster optimizer steps on the CPU)."""
+    instead of a loop of small ops (docs/notes/benchmarks.md: about 4x faster optimizer steps on the CPU)."""
 
 
 @dataclass
@@ -118,7 +119,7 @@ class TrainCfg:
     """``max_iterations`` is the whole run's length (a recipe's total): a ``--resume`` without ``--max-iterations``
     runs only what is left of it (up to iteration ``max_iterations - 1``)."""
     num_steps_per_env: int = 24
-    """Rollout length per iteration (docs/sources.md §S7)."""
+    """Rollout length per iteration (docs/notes/sources.md §S7)."""
     save_interval: int = 50
     """Checkpoint (and export) every this many iterations, and once at the end (authors: 50)."""
     seed: int = 1
@@ -138,19 +139,19 @@ class TrainCfg:
     torch_threads: int | None = None
     """``torch.set_num_threads`` for the learner; None keeps torch's default (one per core)."""
     recipe: str | None = None
-    """The training recipe (``omninet_gym.recipes``) this run follows, by name; None: the preset alone (the trot task,
+    """The training recipe (``omninet_gym.tasks.<task>.config.<robot>``) this run follows, by name; None: the preset alone (the trot task,
     or ``--recipe none``). With a recipe ``max_iterations`` is the recipe's total."""
     env_overrides: dict[str, str] = field(default_factory=dict)
     """Env options this preset trains with (``rewards``, ``terminations``, ``estimator_xy``, ``commands``,
     ``motor``: the ``gym.make`` keywords); a command-line flag wins over them."""
     init_policy: str | None = None
     """An exported ONNX policy whose actor and estimator start the run (a fine-tune; not with ``--resume``; in place
-    of a recipe's warm start); ``shipped`` = the robot's shipped policy of the task (``omninet_rl.init_policy``)."""
+    of a recipe's warm start); ``shipped`` = the robot's shipped policy of the task (``omninet_rl.training.init_policy``)."""
     init_policy_std: float = 0.3
     """Policy std set after ``init_policy`` is loaded (exploration around the loaded mean)."""
     init_policy_learning_rate: float = 1e-4
     """PPO learning rate after ``init_policy`` is loaded: a fresh Adam at 1e-3 undoes a loaded policy in one update
-    (docs/warmstart.md); the KL schedule adapts it from there."""
+    (docs/training.md); the KL schedule adapts it from there."""
     critic_warmup_iterations: int = 20
     """First iterations of a run started from ``init_policy`` that train only the value function (an export has no
     critic: advantages from an untrained one would push the loaded policy anywhere)."""
@@ -240,13 +241,13 @@ class TrainCfg:
 
 
 def _paper(robot: str) -> TrainCfg:
-    # paper III-A: 4096 envs, 5000 iterations; PPO values of docs/sources.md §S7; fp32 as the authors trained
+    # paper III-A: 4096 envs, 5000 iterations; PPO values of docs/notes/sources.md §S7; fp32 as the authors trained
     return TrainCfg(preset="paper", num_envs=4096, max_iterations=5000)
 
 
 def native_bf16() -> bool:
     """Whether this CPU computes bf16 matmuls natively (AVX-512 BF16 or AMX): there bf16 autocast roughly halves a
-    PPO update; elsewhere (AVX2 only) it is emulated and many times slower than fp32 (docs/benchmarks.md)."""
+    PPO update; elsewhere (AVX2 only) it is emulated and many times slower than fp32 (docs/notes/benchmarks.md)."""
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as f:
             flags = next((line for line in f if line.startswith("flags")), "").split()
@@ -256,7 +257,7 @@ def native_bf16() -> bool:
 
 
 def _cpu(robot: str) -> TrainCfg:
-    # Sized for a 2-core CPU; numbers and reasoning in docs/learner.md ("presets").
+    # Sized for a 2-core CPU; numbers and reasoning in docs/notes/design.md ("presets").
     # 1024 envs x 24 steps = 24 576 samples/iteration, mini-batches of 6 144; bf16 autocast for the update where the
     # CPU has native bf16, fp32 elsewhere.
     cfg = TrainCfg(preset="cpu", num_envs=1024, max_iterations=1500, device="cpu")
@@ -265,7 +266,7 @@ def _cpu(robot: str) -> TrainCfg:
 
 
 def _trot(robot: str) -> TrainCfg:
-    # The trot partner on a CPU (docs/training.md "Trot"): the cpu preset's update at 512 envs (a trot needs fewer
+    # The trot partner on a CPU (docs/notes/training.md "Trot"): the cpu preset's update at 512 envs (a trot needs fewer
     # samples per iteration than a jump), estimator x, y over the history window; with --init-policy a critic
     # warm-up first. The task stays a flag: python train.py --task trot --preset trot.
     cfg = _cpu(robot)

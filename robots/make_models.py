@@ -6,13 +6,13 @@ reference notes (Go2: the 15.019 kg release the paper's authors loaded; Aliengo:
 variant, 20.638 kg). The legs are written from the front-left leg by the URDF's mirror rules, so the four
 legs can never drift apart.
 
-Modelling choices (see ``docs/robots.md``):
+Modelling choices (see ``docs/notes/design.md``):
 * primitive collision geoms only; robot geoms ``contype=1 conaffinity=0`` against a floor with
   ``conaffinity=1``: robot-floor pairs collide, robot-robot pairs never do (no self-collision);
 * the foot is its own welded body (no joint) below the calf, so a contact sensor on the calf body sees the
   shank and never the foot;
 * up to three motor models, one robot file each (``RobotSpec.motors``; the robot's ``default_motor`` is
-  ``<robot>.xml``, the others ``<robot>_<motor>.xml``; docs/robots.md): ``unitree``: MuJoCo's ``<dcmotor>``, PD in
+  ``<robot>.xml``, the others ``<robot>_<motor>.xml``; docs/notes/design.md): ``unitree``: MuJoCo's ``<dcmotor>``, PD in
   torque space, the vendor's torque-speed curve (flat at the peak torque Y1 to the knee speed X1, linear to zero at
   X2: a voltage line through (X1, Y1) and (X2, 0), force range capped at Y1), rotor armature; ``dcmotor``: the same
   actuator as the pure line from the URDF effort at rest to zero at the URDF velocity limit; ``ideal``:
@@ -116,7 +116,7 @@ class MotorCurve:
 
 
 GO2_M8010 = MotorCurve(x1=13.5, x2=30.0, y1=20.2, y2=23.4)
-"""Unitree's model of the Go2's GO-M8010-6 joint motors (docs/sources.md, "Motor curve")."""
+"""Unitree's model of the Go2's GO-M8010-6 joint motors (docs/notes/sources.md, "Motor curve")."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -396,7 +396,7 @@ def scene_xml(t: RobotTables, spec: RobotSpec, rough: bool, motor: str) -> str:
     if rough:
         asset = (
             "  <asset>\n"
-            "    <!-- 24 m x 24 m at 0.1 m resolution; heights are written by omninet_gym.terrain at load time -->\n"
+            "    <!-- 24 m x 24 m at 0.1 m resolution; heights are written by omninet_gym.sim.terrain at load time -->\n"
             '    <hfield name="terrain" nrow="241" ncol="241" size="12 12 0.2 0.1"/>\n'
             f"{grid}"
             "  </asset>\n"

@@ -6,7 +6,7 @@ written in that order (``robots/make_models.py``); ``omninet_gym.sim`` checks it
 
 Numbers that are physical facts of the model (masses, joint ranges, torque limits) live in the MJCF and
 are read from the compiled model; this spec only holds what the controller layer chooses on top of it (gains,
-poses, the motor models) and deployment facts. How a robot is trained is its recipe (``omninet_gym.recipes``).
+poses, the motor models) and deployment facts. How a robot is trained is its recipe (``omninet_gym.tasks.<task>.config.<robot>``).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ FOOT_NAMES: tuple[str, ...] = tuple(f"{leg}_foot" for leg in LEGS)
 
 MOTORS: tuple[str, ...] = ("unitree", "dcmotor", "ideal")
 """Motor models omninet knows (``robots/make_models.py`` writes one MJCF per robot and model it has, see
-``RobotSpec.motors``; ``omninet_gym.motors``):
+``RobotSpec.motors``; ``omninet_gym.sim.motors``):
 
 * ``unitree``: the vendor's torque-speed curve (Unitree's actuator model): the full peak torque Y1 up to the knee
   speed X1, then linear to zero at the no-load speed X2 (MuJoCo's ``<dcmotor>`` whose voltage line passes through
@@ -85,7 +85,7 @@ class RobotSpec:
     """Total mass [kg] of the published model, checked by the tests."""
     aerial_feet: tuple[tuple[float, float, float], tuple[float, float, float]]
     """Body-frame (left-front, left-rear) foot positions [m] of the paper's aerial (tucked) pose target; right
-    legs mirror y. The IK of ``omninet_gym.kinematics`` turns them into joint targets."""
+    legs mirror y. The IK of ``omninet_gym.mdp.kinematics`` turns them into joint targets."""
     pre_landing_feet: tuple[tuple[float, float, float], tuple[float, float, float]]
     """Body-frame (left-front, left-rear) foot positions [m] of the pre-landing (extended stance) pose target."""
     ik_hip_angle: float

@@ -5,7 +5,8 @@ from __future__ import annotations
 import mujoco
 import torch
 
-from .base import ModelIndex, SimBackend, SimState
+from omninet_gym.sim.base import ModelIndex, SimBackend, SimState
+from omninet_gym.sim.cpu import CpuBackend
 
 BACKENDS: tuple[str, ...] = ("cpu", "warp")
 """Backend names accepted by ``make_backend``."""
@@ -16,12 +17,10 @@ def make_backend(
 ) -> SimBackend:
     """Build a backend by name: ``cpu`` (MuJoCo batch, native threads) or ``warp`` (MuJoCo Warp)."""
     if name == "cpu":
-        from .cpu import CpuBackend
-
         return CpuBackend(model, num_envs, device=device, nthread=nthread)
     if name == "warp":
         try:
-            from .warp import WarpBackend
+            from omninet_gym.sim.warp import WarpBackend
         except ImportError as e:  # mujoco-warp / warp-lang are an optional extra
             raise ImportError(f"backend='warp' needs MuJoCo Warp ({e}): pip install omninet[warp]") from e
 

@@ -1,7 +1,7 @@
 """CPU backend: N MuJoCo simulations on a native thread pool through ``mujoco.batch.Batch``.
 
 ``Batch`` steps every env in one call with the GIL released and exposes live (N, ...) numpy views of the
-state, so the env's per-step cost is a few vectorised copies (docs/simulation.md has the measurements).
+state, so the env's per-step cost is a few vectorised copies (docs/notes/design.md has the measurements).
 The PD law runs inside physics at every substep: the model's ``position`` actuators (kp, kv, force limits).
 """
 
@@ -15,7 +15,7 @@ import mujoco.batch
 import numpy as np
 import torch
 
-from .base import ModelIndex, SimBackend, SimState
+from omninet_gym.sim.base import ModelIndex, SimBackend, SimState
 
 _STAGE_NONE = mujoco.mjtStage.mjSTAGE_NONE.value
 _STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL.value

@@ -4,7 +4,7 @@ Same model, options and PD as the CPU backend (the model's ``position`` actuator
 substep). State lives in Warp arrays that torch reads and writes in place (``wp.to_torch``, no host copies on
 CUDA). On CUDA one control step (all substeps, the actuation-delay select and the kinematics at the new state)
 is captured once as a CUDA graph and replayed. Warp computes in float32 (CPU MuJoCo: float64); the measured
-agreement with the CPU backend is in docs/gpu.md.
+agreement with the CPU backend is in docs/installation.md.
 
 Not imported unless ``backend="warp"`` is asked for: ``pip install omninet[warp]`` provides mujoco-warp and warp-lang.
 """
@@ -19,7 +19,7 @@ import numpy as np
 import torch
 import warp as wp
 
-from .base import ModelIndex, SimBackend, SimState
+from omninet_gym.sim.base import ModelIndex, SimBackend, SimState
 
 # no "Module ... load" line per kernel module (the env loads ~100); a stricter level set by the user is kept
 wp.config.log_level = max(wp.config.log_level, wp.LOG_WARNING)

@@ -7,13 +7,20 @@ changes.
 * :class:`OmniNetRunner` (``runner``) — ``OnPolicyRunner`` with atomic, checked checkpoints carrying metadata (robot,
   task, obs variant, obs layout, motor model, deployment info), export on every save, gloo on the CPU.
 
-Design and its checks against rsl-rl-lib 5.5.1: ``docs/learner.md`` and ``docs/sources.md``.
+Design and its checks against rsl-rl-lib 5.5.1: ``docs/notes/design.md`` and ``docs/notes/sources.md``.
 """
 
-from .actor import EstimatorActorModel
-from .ppo import PPO_UPDATE_SHA256, RSL_RL_VERSION, EstimatorPPO, upstream_update_hash
-from .runner import OmniNetRunner, TrainingInterrupted, build_actor, load_actor, load_policy, make_metadata
-from .vecenv import OmniNetVecEnv
+from omninet_rl.rsl.actor import EstimatorActorModel
+from omninet_rl.rsl.ppo import PPO_UPDATE_SHA256, RSL_RL_VERSION, EstimatorPPO, upstream_update_hash
+from omninet_rl.rsl.runner import (
+    OmniNetRunner,
+    TrainingInterrupted,
+    build_actor,
+    load_actor,
+    load_policy,
+    make_metadata,
+)
+from omninet_rl.rsl.vecenv import OmniNetVecEnv
 
 __all__ = [
     "PPO_UPDATE_SHA256",

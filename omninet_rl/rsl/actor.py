@@ -12,8 +12,8 @@ from rsl_rl.modules import EmpiricalNormalization
 from tensordict import TensorDict
 from torch import nn
 
-from ..estimator import NUM_ESTIMATES, HeightEstimator, compose_actor_input, regression_loss
-from ..export import DeployPolicy
+from omninet_rl.modules.estimator import NUM_ESTIMATES, HeightEstimator, compose_actor_input, regression_loss
+from omninet_rl.modules.policy import DeployPolicy
 
 
 # ---------------------------------------------------------------------------------------------------------------

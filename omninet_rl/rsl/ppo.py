@@ -13,7 +13,7 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.models import MLPModel
 from torch import nn
 
-from .actor import EstimatorActorModel
+from omninet_rl.rsl.actor import EstimatorActorModel
 
 RSL_RL_VERSION = "5.5.1"
 """The rsl-rl-lib version :meth:`EstimatorPPO.update` was re-implemented from."""

@@ -14,10 +14,9 @@ import torch
 from omninet_robots import get_robot
 from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
-from rsl_rl.utils import resolve_callable
 from tensordict import TensorDict
 
-from ..checkpoints import (
+from omninet_rl.checkpoints import (
     CHECKPOINT_FORMAT,
     CHECKPOINT_KEY,
     CheckpointMismatchError,
@@ -27,11 +26,13 @@ from ..checkpoints import (
     read_checkpoint,
     to_plain,
 )
-from ..config import TrainCfg
-from ..export import DeployPolicy, export_actor, to_onnx_bytes, to_torchscript_bytes
-from .actor import EstimatorActorModel
-from .ppo import RSL_RL_VERSION, EstimatorPPO
-from .vecenv import OmniNetVecEnv
+from omninet_rl.config import TrainCfg
+from omninet_rl.deploy.export import export_actor, to_onnx_bytes, to_torchscript_bytes
+from omninet_rl.modules.policy import DeployPolicy
+from omninet_rl.rsl.actor import EstimatorActorModel
+from omninet_rl.rsl.ppo import RSL_RL_VERSION, EstimatorPPO
+from omninet_rl.rsl.registry import canonical_cfg, resolve_cfg
+from omninet_rl.rsl.vecenv import OmniNetVecEnv
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -59,19 +60,16 @@ def make_metadata(env: OmniNetVecEnv, cfg: TrainCfg, rsl_cfg: dict, obs: TensorD
 def build_actor(metadata: dict) -> EstimatorActorModel:
     """Rebuild the (untrained) actor from checkpoint metadata alone, without an env."""
     obs = TensorDict({g: torch.zeros(1, d) for g, d in metadata["obs_layout"].items()}, batch_size=[1])
-    actor_cls, actor_cfg = _resolve(metadata["actor_cfg"])
+    actor_cfg = resolve_cfg(metadata["actor_cfg"])
+    actor_cls = actor_cfg.pop("class_name")
     return actor_cls(obs, copy.deepcopy(metadata["obs_groups"]), "actor", int(metadata["num_actions"]), **actor_cfg)
-
-
-def _resolve(cfg: dict) -> tuple[Any, dict]:
-    cfg = copy.deepcopy(cfg)
-    return resolve_callable(cfg.pop("class_name")), cfg
 
 
 def load_actor(path: str | os.PathLike) -> tuple[EstimatorActorModel, dict, dict]:
     """(actor with trained weights in eval mode, metadata, raw checkpoint) from a checkpoint file."""
     loaded = read_checkpoint(path)
     meta = loaded[CHECKPOINT_KEY]
+    meta["actor_cfg"] = canonical_cfg(meta["actor_cfg"])  # older checkpoints name import paths
     actor = build_actor(meta)
     try:
         actor.load_state_dict(loaded["actor_state_dict"])
@@ -119,8 +117,9 @@ class OmniNetRunner(OnPolicyRunner):
                  export_on_save: bool = True) -> None:
         self.train_cfg = cfg
         vec_env = env if isinstance(env, VecEnv) else OmniNetVecEnv(env)
-        super().__init__(vec_env, cfg.to_rsl_rl(), None if log_dir is None else str(log_dir), device)
-        self.metadata = make_metadata(vec_env, cfg, self.cfg, vec_env.get_observations())  # type: ignore[arg-type]
+        rsl_cfg = cfg.to_rsl_rl()  # registry keys; rsl-rl gets the classes they name
+        super().__init__(vec_env, resolve_cfg(rsl_cfg), None if log_dir is None else str(log_dir), device)
+        self.metadata = make_metadata(vec_env, cfg, rsl_cfg, vec_env.get_observations())  # type: ignore[arg-type]
         self.export_on_save = export_on_save
         self._last_export: tuple[str, int] | None = None
         self.stop_reason: str | None = None

@@ -15,7 +15,7 @@ ALIENGO = RobotSpec(
     total_mass=20.638,
     # IK pose targets: Go2's row A relative to its thigh joint, scaled by the leg length ratio 0.25 / 0.213 and put
     # back on Aliengo's thigh joints (the authors give no Aliengo flight target); the stance feet are the authors'
-    # Aliengo rel_foot_pos (= FK of the default pose; docs/sources.md §S5)
+    # Aliengo rel_foot_pos (= FK of the default pose; docs/notes/sources.md §S5)
     aerial_feet=((0.249, 0.136, -0.171), (-0.340, 0.136, -0.171)),
     pre_landing_feet=((0.239, 0.154, -0.305), (-0.301, 0.154, -0.299)),
     ik_hip_angle=0.06,

@@ -10,10 +10,10 @@ import pytest
 import torch
 
 from omninet_gym import Phase, make_cfg, make_env
-from omninet_gym import rewards as R
 from omninet_gym.config import reward_terms
-from omninet_gym.kinematics import IKTargetsCfg, phase_pose_targets
-from omninet_gym.observations import POLICY_LAYOUT, layout_slices
+from omninet_gym.mdp import rewards as R
+from omninet_gym.mdp.kinematics import IKTargetsCfg, phase_pose_targets
+from omninet_gym.mdp.observations import POLICY_LAYOUT, layout_slices
 
 
 def _play_env(n: int = 2, **over):
@@ -180,7 +180,7 @@ def test_pushes_set_the_planar_velocity_on_their_interval():
 def test_success_band_to_the_millimetre():
     """The +-0.04 m rule (eq. 5) resolved to 1 mm: 0.039 off succeeds, 0.041 off fails, on both sides."""
     from omninet_gym.config import JumpCfg
-    from omninet_gym.jump import JumpTracker
+    from omninet_gym.mdp.jump import JumpTracker
 
     tr = JumpTracker(JumpCfg(), 4, 0.02, 0.34, torch.device("cpu"))
     cmd = torch.tensor([0.60, 0.60, 0.60, 0.60])
@@ -197,10 +197,10 @@ def test_training_ramps_follow_the_step_counter_from_their_stage_start():
     """The recipe's omni stage: command scale and take-off assist counted from the stage's start step, its reward
     weights and later stages' terms in the env it builds (the config untouched), and a resume (set_training_step)
     lands on the same values."""
-    from omninet_gym.curriculum import assist_fraction, command_scale
+    from omninet_gym.factory import make_env_cfg
+    from omninet_gym.mdp.curriculum import assist_fraction, command_scale
     from omninet_gym.recipe import env_cfg_at
-    from omninet_gym.recipes import get_recipe
-    from omninet_gym.registry import make_env_cfg
+    from omninet_gym.registry import get_recipe
 
     recipe = get_recipe("jump", "go2")
     omni = next(s for s in recipe.stages if s.name == "omni")
@@ -230,7 +230,7 @@ def test_training_ramps_follow_the_step_counter_from_their_stage_start():
 def test_progress_terms_pay_linearly_in_the_commanded_sense():
     """lin_vel_progress / yaw_progress: the fraction of the commanded speed / yaw rate reached in the commanded
     direction, clipped to [0, 1], zero for (near-)zero commands."""
-    from omninet_gym import rewards as R
+    from omninet_gym.mdp import rewards as R
 
     env = make_env("jump", "go2", num_envs=4)
     env.reset()
@@ -250,7 +250,7 @@ def test_progress_terms_pay_linearly_in_the_commanded_sense():
 
 
 def test_stand_quiet_counts_lifted_feet_and_bobbing_on_stand_commands_only():
-    from omninet_gym import rewards as R
+    from omninet_gym.mdp import rewards as R
 
     env = make_env("jump", "go2", num_envs=3)
     env.reset()

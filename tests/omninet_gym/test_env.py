@@ -235,11 +235,9 @@ def test_write_state_refuses_non_finite_states(small_env):
 
 def test_every_registered_id_is_a_declared_config():
     """``gym.make(id)`` builds exactly the declared config class of that id (no string patching on the way)."""
-    from omninet_gym.variants import VARIANTS
-
-    for env_id, cls in VARIANTS.items():
-        task, robot, play = TASK_IDS[env_id]
-        env_cfg = cls()
+    for entry in TASK_IDS.values():
+        task, robot, play = entry.task, entry.robot, entry.play
+        env_cfg = entry.cfg_cls()
         assert (env_cfg.task, env_cfg.robot) == (task, robot)
         assert (env_cfg.terminations.episode_length_s == 3600.0) is play
         assert env_cfg.randomization.payload is not play

@@ -116,7 +116,7 @@ def test_the_recipe_id_takes_the_shipped_policys_fast_and_turning_commands_witho
     3.5 rad/s commands go in unclipped, with no warning, and the policy runs in it."""
     import warnings
 
-    from omninet_rl.policy import find_shipped, load_onnx, motor_for, require_compatible
+    from omninet_rl.deploy.policy import find_shipped, load_onnx, motor_for, require_compatible
 
     agent = load_onnx(find_shipped("go2", "jump"))
     env = gym.make("OmniJump-Go2-Omni-Play-v0", num_envs=2, motor=motor_for(agent, None))

@@ -7,7 +7,7 @@ import torch
 
 from omninet_gym import Phase, make_cfg, make_env
 from omninet_gym.config import JumpCfg
-from omninet_gym.jump import NO_TUCK, JumpTracker
+from omninet_gym.mdp.jump import NO_TUCK, JumpTracker
 
 
 def scripted_hop(env, steps: int = 110) -> list[dict]:

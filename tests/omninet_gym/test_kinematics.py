@@ -9,7 +9,7 @@ import pytorch_kinematics.mjcf as pk_mjcf
 import torch
 from omninet_robots import ALIENGO, FOOT_NAMES, GO2, JOINT_NAMES, RobotSpec
 
-from omninet_gym.kinematics import (
+from omninet_gym.mdp.kinematics import (
     IKTargetsCfg,
     LegKinematics,
     build_chain,
@@ -19,7 +19,7 @@ from omninet_gym.kinematics import (
 
 SPECS = [GO2, ALIENGO]
 
-# (hip x, hip y, hip->thigh lateral offset, L1, L2) from the URDFs (docs/sources.md §S5, §S9)
+# (hip x, hip y, hip->thigh lateral offset, L1, L2) from the URDFs (docs/notes/sources.md §S5, §S9)
 KNOWN_GEOMETRY = {"go2": (0.1934, 0.0465, 0.0955, 0.213, 0.213), "aliengo": (0.2399, 0.051, 0.083, 0.25, 0.25)}
 
 
@@ -148,7 +148,7 @@ def test_ik_velocity_inverts_jacobian(kin: LegKinematics, mj: tuple[mujoco.MjMod
 
 
 def test_go2_aerial_targets_vs_authors() -> None:
-    """docs/sources.md §S5 row A with the hip overridden to ±0.04.
+    """docs/notes/sources.md §S5 row A with the hip overridden to ±0.04.
 
     The authors solve thigh/calf with the exact IK hip (here ±0.0136) and then overwrite the hip, so their
     thigh/calf belong to a different leg plane and FK of their angles misses the target by ~2.4 mm in z as well.

@@ -11,7 +11,7 @@ import torch
 from omninet_robots import GO2, MOTORS
 
 from omninet_gym import make_env
-from omninet_gym.motors import apply_strength, motor_limits, motor_of
+from omninet_gym.sim.motors import apply_strength, motor_limits, motor_of
 
 
 def _model(motor: str) -> mujoco.MjModel:

@@ -10,7 +10,7 @@ import pytest
 import torch
 from omninet_robots import FOOT_NAMES
 
-from omninet_gym.observations import ESTIMATE_LAYOUT, POLICY_LAYOUT, layout_slices
+from omninet_gym.mdp.observations import ESTIMATE_LAYOUT, POLICY_LAYOUT, layout_slices
 
 P = layout_slices(POLICY_LAYOUT)
 E = layout_slices(ESTIMATE_LAYOUT)

@@ -194,7 +194,7 @@ def test_env_step_applies_each_envs_drawn_delay():
 def test_landing_starts_fall_from_above_and_only_in_their_share():
     """``landing_start_fraction``: that share of resets starts raised and falling (the trot partner's hand-over
     states); the rest start as usual; the trot task has them, its evaluation does not."""
-    from omninet_rl.evaluate import eval_env_cfg
+    from omninet_rl.evaluation import eval_env_cfg
 
     assert make_cfg("trot", "go2").randomization.landing_start_fraction == 0.3
     assert make_cfg("jump", "go2").randomization.landing_start_fraction == 0.0

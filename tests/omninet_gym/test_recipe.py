@@ -7,9 +7,9 @@ import dataclasses
 
 import pytest
 
+from omninet_gym.factory import make_env_cfg
 from omninet_gym.recipe import CommandRamp, Recipe, Stage, TakeoffAssist, env_cfg_at, ineffective_deltas
-from omninet_gym.recipes import RECIPES, get_recipe
-from omninet_gym.registry import make_env_cfg
+from omninet_gym.registry import RECIPES, get_recipe
 
 
 def _base(recipe: Recipe):

@@ -9,9 +9,9 @@ import pytest
 import torch
 
 from omninet_gym import Phase, make_cfg, make_env
-from omninet_gym import rewards as R
 from omninet_gym.config import reward_terms
-from omninet_gym.tasks import AuthorsJumpRewardsCfg, JumpRewardsCfg
+from omninet_gym.mdp import rewards as R
+from omninet_gym.tasks.jump.jump_env_cfg import AuthorsJumpRewardsCfg, JumpRewardsCfg
 
 
 def fake_env(**over):
@@ -161,7 +161,8 @@ def test_table_one_weights():
 
 
 def test_option_presets_differ_from_table_one_only_where_documented():
-    from omninet_gym.tasks import REWARD_PRESETS, FlightAuthorsJumpRewardsCfg
+    from omninet_gym.tasks.jump.jump_env_cfg import FlightAuthorsJumpRewardsCfg
+    from omninet_gym.tasks.presets import REWARD_PRESETS
 
     fa = {k: t.weight for k, t in reward_terms(FlightAuthorsJumpRewardsCfg()).items()}
     a = {k: t.weight for k, t in reward_terms(AuthorsJumpRewardsCfg()).items()}

@@ -7,7 +7,7 @@ import math
 import torch
 
 from omninet_gym import make_cfg, make_env
-from omninet_gym.rewards import fall
+from omninet_gym.mdp.rewards import fall
 
 
 def _pose(env, z: float, roll: float = 0.0, joints=None):

@@ -11,14 +11,14 @@ import torch
 
 pytest.importorskip("mujoco_warp", reason="MuJoCo Warp is not installed (pip install omninet[warp])")
 
-from omninet_gym.registry import make_env
+from omninet_gym.factory import make_env
 from omninet_gym.sim.warp import WarpBackend
 
 N = 4
 H_TOL, H_TOL_ANY = 2e-5, 1e-3
 """Base-height agreement [m] CPU vs Warp over the rollout below, reset seed 0, dcmotor motors: the median env
 (measured 5e-6; float32 vs float64) and any env (measured 4.2e-4: an env whose randomised start slips a foot, the
-chattering contact amplifies float32 rounding; seeds 0-5 give 1e-6..4.2e-4 per env, docs/gpu.md)."""
+chattering contact amplifies float32 rounding; seeds 0-5 give 1e-6..4.2e-4 per env, docs/installation.md)."""
 Q_TOL, Q_TOL_ANY = 2e-4, 2e-2
 """Joint-angle agreement [rad], median env (measured 5.5e-5) and any env (measured 8.3e-3; seeds 0-5: up to 1.4e-2)."""
 

@@ -156,10 +156,10 @@ def _real_contract(task: str, robot: str) -> dict:
     import mujoco
     from omninet_robots import get_robot
 
-    from omninet_gym.commands import CommandManager
     from omninet_gym.deployment import deployment_info
-    from omninet_gym.motors import motor_limits
-    from omninet_gym.tasks import make_cfg
+    from omninet_gym.mdp.commands import CommandManager
+    from omninet_gym.sim.motors import motor_limits
+    from omninet_gym.tasks.presets import make_cfg
 
     cfg = make_cfg(task, robot)
     model = mujoco.MjModel.from_xml_path(str(get_robot(robot).scene_path("flat", cfg.motor)))

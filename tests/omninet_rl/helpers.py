@@ -35,7 +35,7 @@ def small_cfg(num_envs: int = 32, obs_variant: str = "ours", robot: str = "go2",
 
 def make_runner(cfg: TrainCfg | None = None, log_dir: Path | None = None, seed: int = 0, export_on_save: bool = False):
     """OmniNetRunner on a fresh dummy env matching ``cfg``'s robot and task."""
-    from omninet_rl.adapter import OmniNetRunner
+    from omninet_rl.rsl import OmniNetRunner
 
     cfg = cfg or small_cfg()
     torch.manual_seed(seed)

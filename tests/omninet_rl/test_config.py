@@ -32,7 +32,7 @@ def test_rsl_rl_dict_is_the_paper_architecture():
     assert d["obs_groups"]["estimator"] == ["history"] and d["obs_groups"]["actor"] == ["policy"]
     assert d["actor"]["hidden_dims"] == [512, 256, 128] and d["critic"]["hidden_dims"] == [512, 256, 128]
     assert d["actor"]["estimator_hidden_dims"] == [258, 128] and d["actor"]["estimator_activation"] == "relu"
-    assert d["algorithm"]["class_name"] == "omninet_rl.adapter:EstimatorPPO"
+    assert d["algorithm"]["class_name"] == "omninet.EstimatorPPO"
     assert d["algorithm"]["estimator_beta"] == 0.5 and d["algorithm"]["num_mini_batches"] == 4
     assert yaml.safe_load(yaml.safe_dump(d)) == d  # plain data only
 
@@ -57,7 +57,7 @@ def test_round_trip_and_validation():
 def test_task_and_robot_names_are_the_envs():
     from omninet_robots import ROBOTS as SPECS
 
-    from omninet_gym.tasks import TASKS as ENV_TASKS
+    from omninet_gym.registry import task_names
     from omninet_rl.config import ROBOTS, TASKS
 
-    assert TASKS == ENV_TASKS and set(ROBOTS) == set(SPECS)
+    assert list(TASKS) == task_names() and set(ROBOTS) == set(SPECS)

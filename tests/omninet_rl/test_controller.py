@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from omninet_rl.controller import ControlLoop, Mode, Net, SwitchCfg, SwitchStateMachine
+from omninet_rl.deploy.controller import ControlLoop, Mode, Net, SwitchCfg, SwitchStateMachine
 
 from .play_helpers import HopAgent, write_random_onnx
 
@@ -235,7 +235,7 @@ def test_trot_jump_switching_in_the_env(env):
 
 def test_control_loop_with_exported_onnx_policies(env, tmp_path):
     """Tiny random ONNX nets (jump and trot) through onnxruntime: shapes and plumbing of the real deploy path."""
-    from omninet_rl.policy import OnnxAgent
+    from omninet_rl.deploy.policy import OnnxAgent
 
     jump = OnnxAgent(write_random_onnx(tmp_path / "jump.onnx", seed=1, height_bias=0.5), {})
     trot = OnnxAgent(write_random_onnx(tmp_path / "trot.onnx", seed=2), {})

@@ -29,7 +29,7 @@ def test_two_cpu_ranks_end_with_identical_weights(tmp_path):
         sys.path.insert(0, {str(REPO)!r})
         torch.set_num_threads(1)
         import train
-        from omninet_rl.adapter import OmniNetRunner
+        from omninet_rl.rsl import OmniNetRunner
         from tests.omninet_rl.dummy_env import DummyOmniEnv
 
         learn = OmniNetRunner.learn

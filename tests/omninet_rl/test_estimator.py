@@ -7,7 +7,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from omninet_rl.estimator import (
+from omninet_rl.modules.estimator import (
     ESTIMATE_NAMES,
     OBS_VARIANTS,
     HeightEstimator,

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from omninet_rl import evaluate as ev
-from omninet_rl.policy import ZeroAgent
+from omninet_rl import evaluation as ev
+from omninet_rl.deploy.policy import ZeroAgent
 
 from .play_helpers import HopAgent
 
@@ -70,7 +70,7 @@ def test_find_jumps_metric_definitions():
     assert j.success and j.apex_height == pytest.approx(tr["base_height"].max())
     assert j.aerial_time == pytest.approx(20 * DT)
     assert j.max_base_speed == pytest.approx(3.0)
-    assert j.min_feet_height_body == pytest.approx(-0.05)  # max tuck, docs/sources.md §S8
+    assert j.min_feet_height_body == pytest.approx(-0.05)  # max tuck, docs/notes/sources.md §S8
     assert j.forward_distance == pytest.approx(0.8) and j.lateral_distance == pytest.approx(-0.1)
     assert j.jump_length == pytest.approx(math.hypot(0.1, 0.8))
     assert j.jump_length_over_body == pytest.approx(j.jump_length / 0.7)
@@ -186,8 +186,8 @@ def test_evaluate_cli_default_commands_on_a_real_checkpoint(tmp_path, capsys):
     import torch
 
     from omninet_gym import make_env
-    from omninet_rl.adapter import OmniNetRunner
     from omninet_rl.config import make_train_cfg
+    from omninet_rl.rsl import OmniNetRunner
 
     n = torch.get_num_threads()
     torch.set_num_threads(1)
@@ -250,8 +250,8 @@ def test_cli_accepts_seed_and_num_envs_as_aliases():
 
 
 def test_a_single_trial_has_no_spread_and_missing_values_say_why():
-    from omninet_rl.metrics import summarize
-    from omninet_rl.play_cli import missing_reason
+    from omninet_rl.evaluation.console import missing_reason
+    from omninet_rl.evaluation.metrics import summarize
 
     s = summarize([{"apex_height": 0.61, "success_rate": 1.0}])
     assert s["apex_height"] == {"mean": 0.61, "std": None, "n": 1}  # not a std of 0 from one trial
@@ -263,7 +263,7 @@ def test_a_single_trial_has_no_spread_and_missing_values_say_why():
 
 
 def test_a_scripted_run_reports_each_segment_apart():
-    from omninet_rl.play_cli import segment_table
+    from omninet_rl.evaluation.console import segment_table
 
     labels = ["stand"] * 10 + ["up-0.6"] * 10 + ["forward"] * 10
     nan = float("nan")

@@ -12,7 +12,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from omninet_rl import export as export_mod
+from omninet_rl.cli import export as export_mod
 
 from .helpers import fill_rollout, make_runner, one_thread, small_cfg
 

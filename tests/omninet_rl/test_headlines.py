@@ -3,7 +3,7 @@ headline JSON, and a page that disagrees is caught."""
 
 from __future__ import annotations
 
-from omninet_rl import headlines
+from omninet_rl.evaluation import headlines
 
 
 def test_every_page_agrees_with_the_headline_json():

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-import omninet_rl.policy as policy_mod
+import omninet_rl.deploy.policy as policy_mod
 from omninet_gym import make_env
 
 from .play_helpers import rrd_entities, rrd_verify, write_random_onnx
@@ -160,7 +160,7 @@ def test_onnx_with_the_right_names_but_wrong_shapes_is_refused(tmp_path, deploy_
     """Refused when loaded, naming the input, instead of crashing inside onnxruntime at the first step."""
     import warnings
 
-    from omninet_rl.policy import PolicyError, load_onnx
+    from omninet_rl.deploy.policy import PolicyError, load_onnx
 
     class Wrong(torch.nn.Module):
         def forward(self, policy, history):
@@ -194,8 +194,10 @@ def test_play_and_evaluate_share_one_rollout_and_record_the_same_trace(tmp_path,
     no randomisation, the same seed) run the same loop and record identical traces."""
     import json
 
-    import omninet_rl.evaluate as ev_mod
-    import omninet_rl.rollout as ro
+    import omninet_rl.cli.play as play_mod
+    import omninet_rl.evaluation as ev_mod
+    import omninet_rl.evaluation.rollout as ro
+    import omninet_rl.evaluation.trials as trials_mod
 
     traces = []
     real = ro.rollout
@@ -206,13 +208,14 @@ def test_play_and_evaluate_share_one_rollout_and_record_the_same_trace(tmp_path,
         return out
 
     monkeypatch.setattr(ro, "rollout", spy)
-    monkeypatch.setattr(ev_mod, "rollout", spy)
+    monkeypatch.setattr(trials_mod, "rollout", spy)
+    monkeypatch.setattr(play_mod, "rollout", spy)
     script = tmp_path / "s.json"
     script.write_text(json.dumps([{"label": "stand", "duration_s": 0.6},
                                   {"label": "jump", "duration_s": 1.0, "height": 0.5}]))
     assert play.main(["--agent", "random", "--script", str(script), "--seed", "10000", "--steps", "80"]) == 0
     cfg = ev_mod.EvalCfg(trials=1, duration_s=1.0, settle_s=0.6, seed=10000, randomize=False, plots=False)
-    from omninet_rl.policy import load_agent
+    from omninet_rl.deploy.policy import load_agent
 
     agent = load_agent("random", seed=10000)  # what play.py builds for --agent random --seed 10000
     ev_mod.evaluate(agent, "jump", "go2", [ev_mod.EvalCommand("j", height=0.5)], cfg, None)

@@ -9,11 +9,11 @@ import io
 
 import pytest
 
+from omninet_gym.factory import make_env_cfg
 from omninet_gym.recipe import Recipe, Stage
-from omninet_gym.recipes import RECIPES
-from omninet_gym.registry import make_env_cfg
+from omninet_gym.registry import RECIPES
 from omninet_rl.checkpoints import read_checkpoint
-from omninet_rl.recipe_runner import RECIPE_KEY, apply_algorithm, check_algorithm_deltas, run_recipe
+from omninet_rl.training.recipe import RECIPE_KEY, apply_algorithm, check_algorithm_deltas, run_recipe
 
 from .dummy_env import make_dummy_env
 from .helpers import make_runner, one_thread, small_cfg

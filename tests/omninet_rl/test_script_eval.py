@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import json
 
-from omninet_rl import evaluate as ev
-from omninet_rl.eval_commands import SCRIPTS, Segment
-from omninet_rl.script_eval import SegmentKind, evaluate_script, segment_kind
+from omninet_rl import evaluation as ev
+from omninet_rl.evaluation.commands import SCRIPTS, Segment
+from omninet_rl.evaluation.scripts import SegmentKind, evaluate_script, segment_kind
 
 from .play_helpers import HopAgent
 

@@ -1,4 +1,4 @@
-"""The mirror maps of ``omninet_rl.symmetry``: involutions, and right on the physics (the observations of a mirrored
+"""The mirror maps of ``omninet_rl.modules.symmetry``: involutions, and right on the physics (the observations of a mirrored
 MuJoCo state are the mirrored observations), plus one PPO update with the augmentation on."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import torch
 from tensordict import TensorDict
 
 from omninet_gym import make_cfg, make_env
-from omninet_gym.observations import POLICY_LAYOUT, layout_slices
-from omninet_rl import symmetry as S
+from omninet_gym.mdp.observations import POLICY_LAYOUT, layout_slices
+from omninet_rl.modules import symmetry as S
 
 from .helpers import fill_rollout, make_runner, one_thread, small_cfg
 

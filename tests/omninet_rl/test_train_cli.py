@@ -150,7 +150,7 @@ def test_run_then_resume_latest(train, tmp_path, one_thread):
 def test_a_chain_preset_resumes_to_its_end(train, tmp_path, one_thread, monkeypatch):
     """``chain_total``: the preset's max_iterations is the whole chain, so a --resume without --max-iterations
     runs only what is left of it (an explicit --max-iterations still means this many more)."""
-    from omninet_rl import train_cli
+    from omninet_rl.cli import train as train_cli
     from omninet_rl.config import make_train_cfg
 
     assert not make_train_cfg("cpu").chain_total
@@ -215,7 +215,7 @@ def test_cuda_without_cuda_is_a_clear_error(train):
 
 
 def test_task_accepts_a_registered_id_and_help_lists_every_reward_preset(train):
-    from omninet_gym.tasks import REWARD_PRESETS
+    from omninet_gym.tasks.presets import REWARD_PRESETS
 
     args = train.build_parser().parse_args(["--task", "OmniTrot-Aliengo-v0", "--device", "cpu"])
     cfg = train.resolve_cfg(args)
@@ -243,7 +243,7 @@ def test_a_recipe_runs_from_nothing_and_resumes_in_the_middle(train, tmp_path, o
     ``--resume`` in the middle continues at the stage it stopped in, to the recipe's end."""
     import dataclasses
 
-    from omninet_gym import recipes
+    from omninet_gym import registry as recipes
 
     declared = recipes.RECIPES[("jump", "go2", "omni")]
     stages = tuple(dataclasses.replace(s, start=k, warm_start=False) for k, s in enumerate(declared.stages))

@@ -6,7 +6,7 @@ import importlib.metadata
 
 import torch
 
-from omninet_rl import adapter
+from omninet_rl import rsl as adapter
 
 from .dummy_env import DummyOmniEnv
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from omninet_rl import viz
-from omninet_rl.controller import ControlLoop
+from omninet_rl.deploy.controller import ControlLoop
+from omninet_rl.viz import recording as viz
 
 from .play_helpers import HopAgent, rrd_entities, rrd_verify
 
@@ -43,7 +43,7 @@ def test_blueprint_builds():
 @pytest.mark.parametrize("terrain", ["flat", "rough"])
 def test_controller_run_records_every_entity(tmp_path, terrain):
     from omninet_gym import make_env
-    from omninet_rl.evaluate import eval_env_cfg
+    from omninet_rl.evaluation import eval_env_cfg
 
     env = make_env("jump", "go2", num_envs=2, seed=3, cfg=eval_env_cfg("jump", "go2", terrain))
     rr.set_strict_mode(True)  # wrong enums or shapes raise instead of warning
@@ -93,7 +93,7 @@ def test_video_cameras_keep_a_jump_visible():
     import pytest
 
     from omninet_gym.render import LOOKAT_HEIGHT, place_camera
-    from omninet_rl.video import VideoError
+    from omninet_rl.viz.video import VideoError
 
     cam = mujoco.MjvCamera()
     for kind in ("side", "front"):

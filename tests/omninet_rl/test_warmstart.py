@@ -9,10 +9,10 @@ import torch
 
 from omninet_gym import make_cfg, make_env
 from omninet_gym.env import single_threaded
-from omninet_gym.observations import COMMAND_COLUMNS as CMD
-from omninet_gym.observations import POLICY_DIM
-from omninet_rl.demos import PARAM_NAMES, DemoCfg, ScriptedHopper, collect_demos, sample_params
-from omninet_rl.warmstart import WarmStartCfg, clone, warm_start
+from omninet_gym.mdp.observations import COMMAND_COLUMNS as CMD
+from omninet_gym.mdp.observations import POLICY_DIM
+from omninet_rl.training.demos import PARAM_NAMES, DemoCfg, ScriptedHopper, collect_demos, sample_params
+from omninet_rl.training.warmstart import WarmStartCfg, clone, warm_start
 
 from .helpers import one_thread  # noqa: F401  (fixture)
 
@@ -111,7 +111,7 @@ def test_clone_reduces_the_imitation_loss(one_thread):  # noqa: F811
 
 
 def test_warm_start_on_the_real_env_sets_std(one_thread):  # noqa: F811
-    from omninet_rl.adapter import OmniNetRunner
+    from omninet_rl.rsl import OmniNetRunner
 
     from .helpers import small_cfg
 

@@ -1,4 +1,4 @@
-"""The MJCF models against the published parameter tables (docs/sources.md §S9)."""
+"""The MJCF models against the published parameter tables (docs/notes/sources.md §S9)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from omninet_robots import FOOT_NAMES, JOINT_NAMES, ROBOTS, get_robot
 
-from omninet_gym.motors import motor_limits
+from omninet_gym.sim.motors import motor_limits
 
 # joint limits and torque limits from Unitree's URDFs (Go2 release used by the authors; Aliengo aliengo_old)
 TABLES = {
@@ -19,7 +19,7 @@ TABLES = {
         "calf": (-2.7227, -0.83776),
         "effort": (23.7, 23.7, 45.43),
         "velocity": (30.1, 30.1, 15.70),
-        # base height at the default pose with a level base, lowest feet touching (docs/sources.md §S9)
+        # base height at the default pose with a level base, lowest feet touching (docs/notes/sources.md §S9)
         "standing_height": 0.33898,
     },
     "aliengo": {
@@ -60,7 +60,7 @@ def test_joint_limits_and_actuators(name, motor):
         np.testing.assert_allclose(m.jnt_range[j + 1], t[key], atol=1e-9)
         np.testing.assert_allclose(m.actuator_ctrlrange[j], t[key], atol=1e-9)
         effort = t["effort"][("hip", "thigh", "calf").index(part)]
-        if motor == "unitree":  # the vendor curve's peak (docs/robots.md): below the URDF effort
+        if motor == "unitree":  # the vendor curve's peak (docs/notes/design.md): below the URDF effort
             effort = limits.peak_torque[j]
             assert effort < t["effort"][("hip", "thigh", "calf").index(part)]
         np.testing.assert_allclose(m.actuator_forcerange[j], (-effort, effort), atol=1e-9)
@@ -117,7 +117,7 @@ def test_sites_and_rough_scene(name):
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))
 def test_holds_default_pose_standing(name):
-    """With zero action the kp-40 PD holds the robot up (sag only; docs/sources.md §S9)."""
+    """With zero action the kp-40 PD holds the robot up (sag only; docs/notes/sources.md §S9)."""
     m, spec = _model(name), get_robot(name)
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)

@@ -12,15 +12,15 @@ from omninet_robots import ROBOTS
 
 import omninet_gym
 from omninet_gym import make_env
-from omninet_gym.kinematics import IKTargetsCfg
+from omninet_gym.mdp.kinematics import IKTargetsCfg
 
 
 @pytest.mark.parametrize("robot", sorted(ROBOTS))
 @pytest.mark.parametrize("task", ["jump", "trot"])
 def test_env_and_policy_of_every_robot_from_the_same_code(robot, task, tmp_path):
-    from omninet_rl.adapter import OmniNetRunner
     from omninet_rl.config import make_train_cfg
-    from omninet_rl.export import export_actor
+    from omninet_rl.deploy.export import export_actor
+    from omninet_rl.rsl import OmniNetRunner
 
     spec = ROBOTS[robot]
     n = torch.get_num_threads()

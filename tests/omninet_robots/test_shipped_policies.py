@@ -8,7 +8,7 @@ import torch
 
 from omninet_gym import make_env
 from omninet_gym.env import single_threaded
-from omninet_rl.policy import find_shipped, load_onnx, motor_for, policies_dir, require_compatible
+from omninet_rl.deploy.policy import find_shipped, load_onnx, motor_for, policies_dir, require_compatible
 
 SHIPPED = [(task, path) for task in ("jump", "trot") if (path := find_shipped("go2", task)) is not None]
 

@@ -1,0 +1,69 @@
+"""The jump task's recipes (``omninet_gym.recipe``): the omnidirectional recipe's stages, parameterised by their start
+iterations so each robot folder states its own timing, and the paper's configuration as a one-stage recipe.
+
+Stage iterations are for the ``cpu`` learner preset (1024 envs x 24 steps per iteration); each stage's reason is
+its ``why``, the measurements behind it are in docs/notes/training.md.
+"""
+
+from __future__ import annotations
+
+from omninet_gym.recipe import CommandRamp, Recipe, Stage, TakeoffAssist
+
+OMNI_COMMAND_RANGES: dict[str, object] = {
+    "commands.lin_vel_x": (-0.3, 2.0),  # ~1.1 m per jump at ~1.5 jumps/s needs ~1.7 m/s (paper Table III)
+    "commands.lin_vel_y": (-0.8, 0.8),  # 0.3 m sideways per jump
+    "commands.yaw_rate": (-3.5, 3.5),  # 90-180 deg per jump (paper Fig. 7: a 270 deg turning jump)
+    "commands.zero_yaw_probability": 0.5,  # straight jumps stay half of the draws
+    "commands.zero_velocity_probability": 0.3,  # in-place and pure turning jumps
+}
+"""Command ranges of the omnidirectional stage."""
+
+JUMP_OPTIONS = {"rewards": "flight_authors", "terminations": "authors", "estimator_xy": "window",
+                "commands": "in_place"}
+"""Starting env of the jump recipes: the authors' weights with the height term paid in flight (Table I's in-flight
+pose terms made a hopping policy hop lower), their termination set (calf contacts penalised, not terminal: hard
+landings touch a calf), the estimator's x, y over the history window (the spawn-relative target is unlearnable),
+heights-only commands (the authors' first curriculum stage)."""
+
+
+def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, stand_poses: int,
+                 stand_starts: int) -> tuple[Stage, ...]:
+    """The omnidirectional jump recipe's stages at the given start iterations (per robot)."""
+    return (
+        Stage("in_place", 0, warm_start=True,
+              why="clone a scripted state-feedback hopper (PPO from nothing settles into standing on a CPU budget), "
+                  "then PPO on heights-only commands until the commanded apexes are hit"),
+        Stage("omni", omni, env=OMNI_COMMAND_RANGES, command_ramp=CommandRamp(0.15, 500),
+              takeoff_assist=TakeoffAssist(0.5, 800),
+              rewards={"lin_vel_tracking": 3.0, "ang_vel_tracking": 1.5},
+              why="wide v_x, v_y, yaw commands widened from what an in-place jumper absorbs, landings with the "
+                  "commanded momentum assisted at first; tracking x3 (Table I's balance: at the authors' weights "
+                  "one success outweighs a cycle of tracking, so the policy kept jumping in place)"),
+        Stage("progress", progress, rewards={"lin_vel_progress": 1.5, "yaw_progress": 2.0, "stand_quiet": -1.0},
+              algorithm={"entropy_coef": 0.0025},
+              why="linear progress terms (the exponential kernels give no gradient far from the command: no "
+                  "turning), a quiet stand on stand commands, a smaller entropy bonus (std had grown to 1.0)"),
+        Stage("quiet_stand", quiet, rewards={"stand_quiet": -4.0}, env={"terrain.type": "rough"},
+              why="a quiet stand (at -1 the feet still lifted on 28 % of stand steps), on 4 cm bumps"),
+        Stage("stepping_stand", stepping, rewards={"stand_quiet": -2.0},
+              why="a stand that may step to catch itself (at -4 robots on slippery ground slid and fell standing)"),
+        Stage("tuck", tuck, rewards={"flight_tuck": 20.0},
+              why="a per-jump tuck bonus on the feet's body-frame height: Table I's aerial / pre-landing IK pose "
+                  "terms did not make the legs tuck at any weight that kept the policy jumping"),
+        Stage("stand_poses", stand_poses, env={"randomization.stand_pose_start_fraction": 0.5},
+              why="half of the episodes start at rest in the stand, where every user's robot starts"),
+        Stage("stand_starts", stand_starts,
+              env={"commands.stand_start_probability": 0.75, "commands.stand_starts_at_rest_only": True},
+              why="first jumps from a stand (they were 4-7 cm low), drawn only among starts at rest so a stand "
+                  "command after a spawn keeps meaning a stand"),
+    )
+
+
+def paper_recipe(task: str, robot: str, total: int = 5000) -> Recipe:
+    """The paper's configuration (Table I rewards, its commands and terminations) as one stage, for reference."""
+    return Recipe(name="paper", task=task, robot=robot, total=total,
+                  stages=(Stage("paper", 0, why="the paper's Table I configuration, unchanged"),),
+                  why="the paper's configuration (on a CPU budget it settles into standing: docs/notes/training.md)")
+
+
+__all__ = ["JUMP_OPTIONS", "OMNI_COMMAND_RANGES", "jump_stages", "paper_recipe"]

@@ -1,0 +1,1 @@
+"""Per-robot trot configs."""

@@ -1,0 +1,1 @@
+"""Command-line entry points: ``train.py``, ``play.py`` and the config flags they share."""

@@ -1,0 +1,373 @@
+"""Train an OmniNet jump (or trot) policy with its height estimator: a thin CLI over :mod:`omninet_rl`.
+
+    python train.py --task jump --robot go2                        # the jump recipe from nothing to the policy
+    python train.py --task jump --num-envs 64 --max-iterations 3   # smoke run
+    python train.py --task jump --resume latest                    # continue the newest jump-go2 run
+    python train.py --task jump --recipe paper                     # Table I, one stage (reference)
+    python train.py --task jump --init-policy shipped --recipe none  # fine-tune the shipped policy
+    python train.py --task trot --preset trot                      # the trot partner
+    torchrun --nproc_per_node=4 train.py --task jump --device cuda # multi-GPU (rsl-rl's own NCCL support)
+    torchrun --nproc_per_node=2 train.py --task jump --device cpu  # the same all-reduce path on CPU processes (gloo)
+
+Each run writes ``logs/<task>-<robot>/<timestamp>_<name>/``: ``config.yaml`` (the resolved configuration),
+TensorBoard events, ``model_<it>.pt`` checkpoints (atomic) and ``exported/policy.{onnx,pt,json}`` after each save.
+"""
+
+from __future__ import annotations
+
+import os
+
+# Idle torch threads sleep instead of spinning: on a shared 2-core machine spinning threads steal the cores from
+# MuJoCo's threads and from other processes (docs/notes/design.md, "Torch threads"). Set it yourself to override.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import argparse
+import importlib.util
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+import torch
+import yaml
+from omninet_robots import MOTORS
+
+from omninet_gym.registry import DEFAULT_RECIPE, TASK_IDS, get_recipe
+from omninet_gym.tasks.presets import REWARD_PRESETS
+from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint
+from omninet_rl.config import LOGGERS, PRESET_TASKS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
+from omninet_rl.modules.estimator import OBS_VARIANTS
+from omninet_rl.rsl import OmniNetRunner
+from omninet_rl.rsl.runner import TrainingInterrupted
+from omninet_rl.training.launch import (
+    EnvFactory,
+    StopOnSignal,
+    experiment_dir,
+    make_gym_env,
+    new_run_dir,
+    resolve_distributed,
+    save_warm_start,
+    seed_everything,
+    start_from_policy,
+    write_config,
+)
+from omninet_rl.training.recipe import RECIPE_KEY, RecipePlan, plan_recipe, run_recipe
+from omninet_rl.training.warmstart import warm_start
+
+DEFAULT_LOG_ROOT = Path("logs")
+
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0.0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The CLI; every flag documented (``python train.py --help``)."""
+    p = argparse.ArgumentParser(
+        description="Train an OmniNet policy (PPO + concurrent height estimator, paper eq. 4) on rsl-rl.",
+        epilog="Logs: logs/<task>-<robot>/<timestamp>_<name>/ (config.yaml, TensorBoard, model_<it>.pt, exported/). "
+        "Multi-GPU: torchrun --nproc_per_node=G train.py ... --device cuda (one env per rank, seed+rank).",
+    )
+    p.add_argument("--task", default=None, metavar="TASK|ID",
+                   help="jump (paper; the default) or trot (the gait-switch partner; the default of --preset trot), or "
+                        "a registered id such as OmniJump-Go2-v0 (then it also sets --robot)")
+    p.add_argument("--robot", choices=ROBOTS, default=None, help="robot model (default go2)")
+    p.add_argument("--num-envs", type=_positive_int, default=None, metavar="N",
+                   help="parallel envs per process (default: from the preset, paper 4096, cpu 1024)")
+    p.add_argument("--max-iterations", type=_positive_int, default=None, metavar="K",
+                   help="PPO iterations to run in this invocation; with --resume, iterations added after the "
+                   "checkpoint (default: from the preset, paper 5000, cpu 1500)")
+    p.add_argument("--device", default=None,
+                   help="cpu | cuda | cuda:<i> for env and learner (default: cuda if available, else cpu); "
+                   "under torchrun it must be cuda and becomes cuda:<LOCAL_RANK>")
+    p.add_argument("--seed", type=int, default=None, metavar="S", help="base seed (default 1); rank r uses S+r")
+    p.add_argument("--resume", default=None, metavar="PATH|latest",
+                   help="continue from a checkpoint file, a run folder (its last checkpoint) or 'latest' (the newest "
+                   "checkpoint of this task-robot); restores weights, optimizer, normalisers, learning rate and "
+                   "continues at the next iteration, in a new run folder")
+    p.add_argument("--save-interval", type=_positive_int, default=None, metavar="K",
+                   help="checkpoint (and export) every K iterations (default: from the preset, 50; 25 with a recipe)")
+    p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME>")
+    p.add_argument("--logger", choices=LOGGERS, default="tensorboard",
+                   help="tensorboard (default) or wandb (needs `pip install wandb`; project from WANDB_PROJECT, "
+                   "default 'omninet')")
+    p.add_argument("--preset", choices=PRESETS, default=None,
+                   help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/notes/design.md), "
+                   "bf16 update; trot: the trot "
+                   "partner (--task trot) (default: cpu on a CPU device, paper on CUDA)")
+    p.add_argument("--recipe", default=None, metavar="NAME",
+                   help="training recipe (omninet_gym.tasks.<task>.config.<robot>): the stages the run goes through, from nothing to the "
+                        "exported policy. Jump: omni (default; the omnidirectional, height-commanded jump) or paper "
+                        "(Table I, one stage); none: the preset alone. The trot task has no recipe")
+    p.add_argument("--rewards", default=None, choices=list(REWARD_PRESETS), metavar="PRESET",
+                   help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks.presets; default: paper for "
+                        "jump, trot for trot; the shipped jump policies use flight_authors)")
+    p.add_argument("--terrain", choices=["flat", "rough"], default=None,
+                   help="ground to train on: flat (default) or rough (height field)")
+    p.add_argument("--backend", choices=["cpu", "warp"], default=None,
+                   help="simulation backend: cpu (MuJoCo batch, default) or warp (MuJoCo Warp, for --device cuda)")
+    p.add_argument("--estimator-xy", choices=["spawn", "window"], default=None,
+                   help="frame of the estimator's base x, y target: spawn (displacement from the spawn point, default) "
+                        "or window (displacement over the 20-frame history, heading frame); docs/tasks.md")
+    p.add_argument("--terminations", choices=["paper", "authors"], default=None,
+                   help="contact terminations: paper (trunk, hip, thigh, calf; default) or authors (calf contacts only "
+                        "penalised, as in the authors' release)")
+    p.add_argument("--commands", choices=["full", "in_place"], default=None,
+                   help="command stage: full (default ranges) or in_place (heights only); a recipe's stages widen "
+                        "them")
+    p.add_argument("--motor", choices=list(MOTORS), default=None,
+                   help="motor model (default: the robot's own; Go2: unitree, the vendor's torque-speed curve): "
+                        "unitree, dcmotor (the pure motor line) or ideal (full torque at any speed); recorded in "
+                        "checkpoints and exports")
+    p.add_argument("--allow-motor-change", action="store_true",
+                   help="with --resume: accept a checkpoint trained under another motor model (fine-tuning it onto "
+                        "this one); without it such a resume is refused")
+    p.add_argument("--warm-start", choices=["none", "demos"], default="none",
+                   help="demos: clone scripted hops into actor, estimator and critic before PPO (omninet_rl.training.warmstart; "
+                        "ignored with --resume)")
+    p.add_argument("--init-policy", default=None, metavar="X.onnx|shipped",
+                   help="start from an exported policy's actor and estimator (a critic warm-up first); 'shipped' = the "
+                        "robot's shipped policy of the task (a fine-tune: it replaces a recipe's warm start; ignored with "
+                        "--resume)")
+    p.add_argument("--epochs", type=_positive_int, default=None, metavar="E",
+                   help="PPO epochs over each rollout (default: from the preset, 5 as the authors; fewer = faster "
+                        "iterations, less reuse per sample: docs/notes/benchmarks.md)")
+    p.add_argument("--mini-batches", type=_positive_int, default=None, metavar="M",
+                   help="PPO mini-batches per epoch (default: from the preset, 4)")
+    p.add_argument("--desired-kl", type=_positive_float, default=None, metavar="KL",
+                   help="target KL of the adaptive learning rate (default: from the preset, 0.01 as the authors; "
+                        "larger = larger steps per update)")
+    p.add_argument("--symmetry", action="store_true",
+                   help="rsl-rl's left/right mirror data augmentation (omninet_rl.modules.symmetry): every mini-batch also "
+                        "trains on its mirror image")
+    p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
+                   help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
+    return p
+
+
+def resolve_task(args: argparse.Namespace) -> None:
+    """``--task`` as a task name or a registered id (which also names the robot); fills in ``args.robot``. No
+    ``--task``: the preset's own (``trot`` for ``--preset trot``), else ``jump``."""
+    if args.task is None:
+        args.task = PRESET_TASKS.get(getattr(args, "preset", None) or "", "jump")
+    if args.task in TASKS:
+        args.robot = args.robot or "go2"
+        return
+
+    if args.task not in TASK_IDS:
+        raise SystemExit(f"error: --task {args.task!r}: not a task ({', '.join(TASKS)}) or a registered id "
+                         f"({', '.join(sorted(TASK_IDS))})")
+    entry = TASK_IDS[args.task]
+    task, robot = entry.task, entry.robot
+    if entry.play:
+        raise SystemExit(f"error: --task {args.task}: a -Play variant is for play.py / evaluate, not training")
+    if args.robot not in (None, robot):
+        raise SystemExit(f"error: --task {args.task} is a {robot} task, but --robot {args.robot} was given")
+    args.task, args.robot = task, robot
+
+
+def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
+    """TrainCfg from the preset and the flags given."""
+    resolve_task(args)
+    device = args.device or ("cuda" if torch.cuda.is_available() else "cpu")
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise SystemExit(f"error: --device {device}: CUDA is not available here (torch {torch.__version__}); "
+                         "use --device cpu")
+    preset = args.preset or ("cpu" if device == "cpu" else "paper")
+    try:
+        cfg = make_train_cfg(
+            preset,
+            task=args.task,
+            robot=args.robot,
+            num_envs=args.num_envs,
+            max_iterations=args.max_iterations,
+            device=device,
+            seed=args.seed,
+            run_name=args.run_name,
+            logger=args.logger,
+            obs_variant=args.obs_variant,
+            init_policy=args.init_policy,
+            save_interval=args.save_interval,
+            wandb_project=os.environ.get("WANDB_PROJECT"),
+        )
+        ppo = {"num_learning_epochs": args.epochs, "num_mini_batches": args.mini_batches,
+               "desired_kl": args.desired_kl, "symmetry": True if args.symmetry else None}
+        for key, value in ppo.items():  # the PPO flags given override the preset's AlgorithmCfg
+            if value is not None:
+                setattr(cfg.algorithm, key, value)
+        apply_recipe_choice(cfg, args.recipe, args.max_iterations, args.save_interval)
+        return cfg.validate()
+    except ValueError as e:  # a preset/task pair that does not fit, a bad value
+        raise SystemExit(f"error: {e}") from None
+
+
+def apply_recipe_choice(cfg: TrainCfg, name: str | None, max_iterations: int | None,
+                        save_interval: int | None = None) -> None:
+    """Set ``cfg.recipe`` from ``--recipe`` (None: the task's default recipe, unless the preset trains without one;
+    ``none``: no recipe) and, with a recipe, the run length (the recipe's total unless ``--max-iterations``) and a
+    checkpoint every 25 iterations (unless ``--save-interval``)."""
+
+    if name == "none" or (name is None and (cfg.preset in PRESET_TASKS or (cfg.task, cfg.robot) not in DEFAULT_RECIPE)):
+        cfg.recipe = None
+        return
+    if cfg.preset in PRESET_TASKS:
+        raise ValueError(f"--recipe {name} and --preset {cfg.preset} both define the run; choose one")
+    recipe = get_recipe(cfg.task, cfg.robot, name)
+    cfg.recipe = recipe.name
+    if max_iterations is None:
+        cfg.max_iterations, cfg.chain_total = recipe.total, True
+    if save_interval is None:
+        cfg.save_interval = 25
+
+
+def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT_LOG_ROOT,
+         env_factory: EnvFactory | None = None) -> Path | None:
+    """Run training; returns the run folder (None on ranks other than 0). ``env_factory`` is for tests."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    cfg = resolve_cfg(args)
+    dist = resolve_distributed(cfg.device, cfg.seed)
+    cfg.device, cfg.seed = dist.device, dist.seed
+    if cfg.logger == "wandb" and importlib.util.find_spec("wandb") is None:
+        raise SystemExit("error: --logger wandb needs the wandb package (pip install wandb)")
+    if cfg.torch_threads:
+        torch.set_num_threads(cfg.torch_threads)
+
+    resume: Path | None = None
+    if args.resume:
+        try:
+            resume = resolve_checkpoint(args.resume, experiment_dir(log_root, cfg.task, cfg.robot))
+        except CheckpointError as e:
+            raise SystemExit(f"error: --resume {args.resume}: {e}") from None
+        remove_stale_temp_files(resume.parent)  # what a killed save left behind
+
+    seed_everything(cfg.seed)
+    factory = env_factory or make_gym_env
+    env_kwargs = dict(cfg.env_overrides)  # the preset's env options, then the flags given
+    flags = {k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands", "motor",
+                                           "terrain") if getattr(args, k) is not None}
+    env_kwargs.update(flags)
+    try:
+        plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, cfg.recipe, flags, resume,
+                                                           cfg.num_steps_per_env)
+    except ValueError as e:
+        raise SystemExit(f"error: {e}") from None
+    if plan is None:
+        env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
+                      **env_kwargs)
+    else:
+        env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
+                      cfg=plan.first_env_cfg)
+    try:
+        run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
+        runner = OmniNetRunner(env, cfg, log_dir=run_dir, device=cfg.device)
+        if plan is not None:
+            runner.metadata[RECIPE_KEY] = plan.recipe.to_dict()
+        if resume is not None:
+            try:
+                runner.load(str(resume), allow_motor_change=args.allow_motor_change)
+            except CheckpointError as e:
+                raise SystemExit(f"error: cannot resume: {e}") from None
+        unwrapped = getattr(env, "unwrapped", env)
+        if resume is not None and hasattr(unwrapped, "set_training_step"):  # schedules continue where they stopped
+            unwrapped.set_training_step(runner.current_learning_iteration * cfg.num_steps_per_env)
+        if resume is not None and cfg.chain_total and args.max_iterations is None:  # the rest of the chain
+            left = cfg.max_iterations - runner.current_learning_iteration
+            if left <= 0:
+                print(f"[omninet] {resume} is at iteration {runner.current_learning_iteration - 1}, at or past the "
+                      f"end of the {cfg.recipe or cfg.preset} run ({cfg.max_iterations} iterations): nothing left to "
+                      "run; pass --max-iterations K to train K more", flush=True)
+            cfg.max_iterations = max(0, left)
+        init = None
+        if cfg.init_policy and resume is None:
+            init = start_from_policy(runner, cfg)
+        warm = None
+        warm_by_recipe = plan is not None and plan.recipe.stages[0].warm_start and init is None
+        if args.warm_start == "demos" and resume is None and not warm_by_recipe:
+
+            warm = warm_start(runner)
+        start = runner.current_learning_iteration
+        if run_dir is not None:
+            if init is not None:
+                text = yaml.safe_dump(init, sort_keys=False)
+                atomic_write(run_dir / "init_policy.yaml", lambda f: f.write(text.encode()))
+            if warm is not None:  # the cloned policy itself, resumable with --resume <run>/model_warmstart.pt
+                save_warm_start(run_dir, runner, warm)
+            write_config(run_dir / "config.yaml", cfg, runner, env, resume, dist, argv)
+            print(
+                f"[omninet] {cfg.task}-{cfg.robot} | "
+                + (f"recipe {cfg.recipe} | " if cfg.recipe else f"preset {cfg.preset} | ")
+                + f"obs variant {cfg.obs_variant} | {cfg.num_envs} envs x {dist.world_size} rank(s) | device "
+                f"{cfg.device} | iterations {start}..{start + cfg.max_iterations - 1}"
+                + (f" | resumed from {resume}" if resume else "")
+                + f"\n[omninet] logging to {run_dir}",
+                flush=True,
+            )
+        stops = StopOnSignal(runner)
+        try:
+            last = train_loop(runner, cfg, plan, factory, run_dir, warm_by_recipe, start)
+        except TrainingInterrupted as e:
+            env = runner.env
+            where = (f"saved {e.path}; exported to {Path(e.path).parent / 'exported'}" if e.path
+                     else "nothing saved (no log folder)")
+            print(f"[omninet] {e.reason}: stopped after iteration {e.iteration}: {where}; continue with --resume "
+                  f"{e.path or 'latest'}", flush=True)
+            raise SystemExit(128 + int(stops.signum or signal.SIGINT)) from None
+        finally:
+            stops.restore()
+        env = runner.env
+        if run_dir is not None and cfg.max_iterations > 0:
+            print(f"[omninet] saved {run_dir / f'model_{last}.pt'}; exported to {run_dir / 'exported'} "
+                  "(policy.onnx, policy.pt, policy.json)", flush=True)
+    finally:
+        env.close()
+    return run_dir
+
+
+def train_loop(runner: Any, cfg: TrainCfg, plan: RecipePlan | None, factory: EnvFactory, run_dir: Path | None,
+               warm_by_recipe: bool, start: int) -> int:
+    """Run the iterations of this invocation (a recipe's stages, or the preset's loop); returns the last one."""
+    if plan is None:
+        runner.learn(cfg.max_iterations, init_at_random_ep_len=cfg.init_at_random_ep_len)
+        return runner.current_learning_iteration
+
+    def build_env(env_cfg: Any, stage: int) -> Any:
+        return factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device,
+                       seed=cfg.seed + 1000 * stage, cfg=env_cfg)
+
+    def recipe_warm_start(r: Any) -> None:
+
+        summary = warm_start(r)
+        if run_dir is not None:
+            save_warm_start(run_dir, r, summary)
+
+    def record(segments: list[dict]) -> None:  # after every stage, so an interrupted run keeps its timings
+        if run_dir is not None and segments:
+            text = yaml.safe_dump({"recipe": plan.recipe.name, "segments": segments}, sort_keys=False)
+            atomic_write(run_dir / "stages.yaml", lambda f: f.write(text.encode()))
+
+    run_recipe(runner, plan.recipe, plan.base, build_env, start + cfg.max_iterations, env_cfg=plan.first_env_cfg,
+               warm_start=recipe_warm_start if warm_by_recipe else None,
+               init_at_random_ep_len=cfg.init_at_random_ep_len, on_segment=record)
+    return runner.current_learning_iteration - 1
+
+
+def cli() -> int:
+    """The ``omninet-train`` console script: :func:`main`, exit status 0 on success."""
+    main()
+    return 0
+
+
+if __name__ == "__main__":
+    main()
