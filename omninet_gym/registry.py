@@ -56,7 +56,7 @@ def register_task(env_id: str, cfg_cls: type, *, play: bool = False, recipe: Rec
     """
     if not (isinstance(cfg_cls, type) and issubclass(cfg_cls, EnvCfg)):
         raise TypeError(f"{env_id}: cfg_cls must be an EnvCfg subclass, got {cfg_cls!r}")
-    probe = cfg_cls()
+    probe: EnvCfg = cfg_cls()  # pyright: ignore[reportCallIssue]  (declared configs default every field)
     entry = TaskEntry(probe.task, probe.robot, play, cfg_cls, recipe.name if recipe is not None else None)
     if env_id in TASK_IDS and TASK_IDS[env_id] != entry:
         raise ValueError(f"{env_id} is already registered as {TASK_IDS[env_id]}")

@@ -6,10 +6,13 @@ first access, so :mod:`omninet_rl.modules.estimator` and :mod:`omninet_rl.config
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from omninet_rl.config import AlgorithmCfg, NetworkCfg, TrainCfg, make_train_cfg
 from omninet_rl.modules.estimator import ESTIMATE_NAMES, OBS_VARIANTS, HeightEstimator, regression_loss
+
+if TYPE_CHECKING:  # loaded on first access (below), so the config and the estimator import without rsl-rl
+    from omninet_rl.rsl import EstimatorActorModel, EstimatorPPO, OmniNetRunner, OmniNetVecEnv, load_policy
 
 _RSL_NAMES = ("EstimatorActorModel", "EstimatorPPO", "OmniNetRunner", "OmniNetVecEnv", "load_policy")
 

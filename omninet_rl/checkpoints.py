@@ -217,7 +217,7 @@ def to_plain(x: Any) -> Any:
         if isinstance(x, kind):
             return kind(x)
     if hasattr(x, "tolist"):
-        return x.tolist()
+        return x.tolist()  # pyright: ignore[reportAttributeAccessIssue]  (numpy / torch values)
     return str(x)
 
 

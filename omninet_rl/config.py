@@ -144,6 +144,9 @@ class TrainCfg:
     env_overrides: dict[str, str] = field(default_factory=dict)
     """Env options this preset trains with (``rewards``, ``terminations``, ``estimator_xy``, ``commands``,
     ``motor``: the ``gym.make`` keywords); a command-line flag wins over them."""
+    env_fields: dict[str, Any] = field(default_factory=dict)
+    """``EnvCfg`` fields by dotted path (``--env.<path> VALUE``: ``{"commands.height": (0.4, 0.6)}``), set on every
+    env the run builds, each recipe stage's included (they win over a stage's deltas)."""
     init_policy: str | None = None
     """An exported ONNX policy whose actor and estimator start the run (a fine-tune; not with ``--resume``; in place
     of a recipe's warm start); ``shipped`` = the robot's shipped policy of the task (``omninet_rl.training.init_policy``)."""

@@ -6,7 +6,7 @@ Usage::
     python -m omninet_rl.cli.config_reference --write   # (re)write docs/configuration.md
     python -m omninet_rl.cli.config_reference --check   # exit 1 if docs/configuration.md is stale (CI)
 
-The tables come from the config dataclasses themselves (:mod:`omninet_rl.cli.fielddocs`): one per config class, the
+The tables come from the config dataclasses themselves (:mod:`omninet_rl.overrides.fielddocs`): one per config class, the
 env as declared for ``OmniJump-Go2-v0`` (plus the rewards of ``OmniTrot-Go2-v0``), the training config as
 ``TrainCfg()``. The output depends on nothing but the code, so it is byte-for-byte reproducible.
 """
@@ -20,9 +20,8 @@ from pathlib import Path
 
 from omninet_gym import make_cfg
 from omninet_rl.config import TrainCfg
-
-from .config_args import format_value
-from .fielddocs import Leaf, leaf_fields, skipped_fields, type_name
+from omninet_rl.overrides.apply import format_value
+from omninet_rl.overrides.fielddocs import Leaf, leaf_fields, skipped_fields, type_name
 
 REFERENCE_PATH = Path(__file__).resolve().parents[2] / "docs" / "configuration.md"
 """The checked-in reference (``docs/configuration.md`` of the repository)."""

@@ -25,6 +25,7 @@ import argparse
 import importlib.util
 import signal
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -33,10 +34,12 @@ import yaml
 from omninet_robots import MOTORS
 
 from omninet_gym.registry import DEFAULT_RECIPE, TASK_IDS, get_recipe
-from omninet_gym.tasks.presets import REWARD_PRESETS
+from omninet_gym.tasks.presets import REWARD_PRESETS, make_cfg
 from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint
+from omninet_rl.cli.config_args import add_config_args, config_overrides
 from omninet_rl.config import LOGGERS, PRESET_TASKS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.modules.estimator import OBS_VARIANTS
+from omninet_rl.overrides import apply_overrides
 from omninet_rl.rsl import OmniNetRunner
 from omninet_rl.rsl.runner import TrainingInterrupted
 from omninet_rl.training.launch import (
@@ -72,9 +75,26 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The CLI; every flag documented (``python train.py --help``)."""
+def peek_task(argv: Sequence[str] | None) -> tuple[str, str]:
+    """The (task, robot) ``argv`` names (``--task``, ``--robot``, ``--preset``; defaults jump, go2), so that the
+    ``--env.*`` flags are those of that task's config. A name that is not a task is left for :func:`resolve_task`
+    to report."""
+    pre = argparse.ArgumentParser(add_help=False)
+    for flag in ("--task", "--robot", "--preset"):
+        pre.add_argument(flag, default=None)
+    known, _ = pre.parse_known_args(list(argv or []))
+    task = known.task or PRESET_TASKS.get(known.preset or "", "jump")
+    robot = known.robot if known.robot in ROBOTS else "go2"
+    if task in TASK_IDS:
+        task, robot = TASK_IDS[task].task, TASK_IDS[task].robot
+    return (task if task in TASKS else "jump"), robot
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The CLI; every flag documented (``python train.py --help``); ``--help-config`` lists the generated
+    ``--env.<path>`` flags of the task ``argv`` names and the ``--train.<path>`` flags."""
     p = argparse.ArgumentParser(
+        allow_abbrev=False,  # a mistyped --env.* / --train.* path must not silently match a longer one
         description="Train an OmniNet policy (PPO + concurrent height estimator, paper eq. 4) on rsl-rl.",
         epilog="Logs: logs/<task>-<robot>/<timestamp>_<name>/ (config.yaml, TensorBoard, model_<it>.pt, exported/). "
         "Multi-GPU: torchrun --nproc_per_node=G train.py ... --device cuda (one env per rank, seed+rank).",
@@ -153,7 +173,27 @@ def build_parser() -> argparse.ArgumentParser:
                         "trains on its mirror image")
     p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
                    help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
+    task, robot = peek_task(argv)
+    add_config_args(p, "env", make_cfg(task, robot), f"env config ({task} on {robot}; set on every env of the run)")
+    add_config_args(p, "train", TrainCfg(), "training config (applied after the preset and the flags above)")
     return p
+
+
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    """``argv`` parsed; a mistyped ``--env.*`` / ``--train.*`` flag is refused naming the closest valid ones."""
+    parser = build_parser(argv)
+    args, unknown = parser.parse_known_args(argv)
+    for token in unknown:
+        path = token[2:].split("=", 1)[0]
+        root = {"env": make_cfg(*peek_task(argv)), "train": TrainCfg()}.get(path.split(".", 1)[0])
+        if token.startswith("--") and "." in path and root is not None:
+            try:
+                apply_overrides(root, {path.split(".", 1)[1]: None})
+            except ValueError as e:
+                parser.error(f"{token}: {e}")
+    if unknown:
+        parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    return args
 
 
 def resolve_task(args: argparse.Namespace) -> None:
@@ -207,6 +247,9 @@ def resolve_cfg(args: argparse.Namespace) -> TrainCfg:
             if value is not None:
                 setattr(cfg.algorithm, key, value)
         apply_recipe_choice(cfg, args.recipe, args.max_iterations, args.save_interval)
+        cfg = apply_overrides(cfg, config_overrides(args, "train"))
+        cfg.env_fields = config_overrides(args, "env")
+        apply_overrides(make_cfg(cfg.task, cfg.robot), cfg.env_fields)  # an unknown path or bad value fails here
         return cfg.validate()
     except ValueError as e:  # a preset/task pair that does not fit, a bad value
         raise SystemExit(f"error: {e}") from None
@@ -235,7 +278,7 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
          env_factory: EnvFactory | None = None) -> Path | None:
     """Run training; returns the run folder (None on ranks other than 0). ``env_factory`` is for tests."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser().parse_args(argv)
+    args = parse_args(argv)
     cfg = resolve_cfg(args)
     dist = resolve_distributed(cfg.device, cfg.seed)
     cfg.device, cfg.seed = dist.device, dist.seed
@@ -258,6 +301,7 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     flags = {k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands", "motor",
                                            "terrain") if getattr(args, k) is not None}
     env_kwargs.update(flags)
+    fields = {"env_fields": cfg.env_fields} if cfg.env_fields else {}  # --env.<path> VALUE
     try:
         plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, cfg.recipe, flags, resume,
                                                            cfg.num_steps_per_env)
@@ -265,10 +309,10 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
         raise SystemExit(f"error: {e}") from None
     if plan is None:
         env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
-                      **env_kwargs)
+                      **env_kwargs, **fields)
     else:
         env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
-                      cfg=plan.first_env_cfg)
+                      cfg=plan.first_env_cfg, **fields)
     try:
         run_dir = new_run_dir(log_root, cfg.task, cfg.robot, cfg.run_name) if dist.rank == 0 else None
         runner = OmniNetRunner(env, cfg, log_dir=run_dir, device=cfg.device)
@@ -331,7 +375,7 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
             print(f"[omninet] saved {run_dir / f'model_{last}.pt'}; exported to {run_dir / 'exported'} "
                   "(policy.onnx, policy.pt, policy.json)", flush=True)
     finally:
-        env.close()
+        env.close()  # pyright: ignore[reportAttributeAccessIssue]  (OmniNetVecEnv closes its env)
     return run_dir
 
 
@@ -343,8 +387,9 @@ def train_loop(runner: Any, cfg: TrainCfg, plan: RecipePlan | None, factory: Env
         return runner.current_learning_iteration
 
     def build_env(env_cfg: Any, stage: int) -> Any:
+        fields = {"env_fields": cfg.env_fields} if cfg.env_fields else {}
         return factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device,
-                       seed=cfg.seed + 1000 * stage, cfg=env_cfg)
+                       seed=cfg.seed + 1000 * stage, cfg=env_cfg, **fields)
 
     def recipe_warm_start(r: Any) -> None:
 

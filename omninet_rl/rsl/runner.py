@@ -185,7 +185,7 @@ class OmniNetRunner(OnPolicyRunner):
         finally:
             self.logger.log = log  # type: ignore[method-assign]
             if self.logger.writer is not None and hasattr(self.logger.writer, "flush"):
-                self.logger.writer.flush()
+                self.logger.writer.flush()  # pyright: ignore[reportAttributeAccessIssue]
 
     def save(self, path: str, infos: dict | None = None) -> None:
         """Atomic checkpoint (+ metadata), upload if W&B, then export next to it."""

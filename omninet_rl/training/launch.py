@@ -20,9 +20,11 @@ import torch
 import yaml
 
 import omninet_gym
+from omninet_gym.factory import make_env_cfg, override_cfg
 from omninet_rl.checkpoints import atomic_write, to_plain
 from omninet_rl.config import ROBOTS, TrainCfg
 from omninet_rl.deploy.policy import PolicyError, find_shipped
+from omninet_rl.overrides import apply_overrides
 from omninet_rl.training.init_policy import init_from_onnx
 
 EnvFactory = Callable[..., Any]
@@ -67,11 +69,16 @@ def resolve_distributed(device: str, seed: int, environ: Mapping[str, str] | Non
 def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, rewards: str | None = None,
                  backend: str | None = None, estimator_xy: str | None = None, terminations: str | None = None,
                  commands: str | None = None, motor: str | None = None, terrain: str | None = None,
-                 cfg: Any = None) -> Any:
+                 cfg: Any = None, env_fields: Mapping[str, Any] | None = None) -> Any:
     """The registered MuJoCo env, ``gym.make(omninet_gym.task_id(task, robot), ...)``; ``cfg`` (an ``EnvCfg``, a
-    recipe stage's) replaces the registered config."""
-
-
+    recipe stage's) replaces the registered config; ``env_fields`` (dotted ``EnvCfg`` paths, ``--env.*``) are set
+    last, on top of the named options."""
+    if env_fields:
+        base = cfg if cfg is not None else make_env_cfg(task, robot, rewards=rewards, commands=commands)
+        base = override_cfg(base, backend=backend, terrain=terrain, estimator_xy=estimator_xy,
+                            terminations=terminations, motor=motor)
+        return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed,
+                        cfg=apply_overrides(base, env_fields))
     return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
                     backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands,
                     motor=motor, terrain=terrain, cfg=cfg)

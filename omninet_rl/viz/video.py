@@ -29,8 +29,8 @@ class VideoRecorder:
         self._gif: list[Any] = []
         if suffix == ".mp4":
             try:
-                import imageio.v2 as iio
-                import imageio_ffmpeg  # noqa: F401  (the ffmpeg binary imageio uses)
+                import imageio.v2 as iio  # pyright: ignore[reportMissingImports]  (the video extra)
+                import imageio_ffmpeg  # noqa: F401  # pyright: ignore[reportMissingImports]  (the ffmpeg binary imageio uses)
             except ImportError as e:
                 raise VideoError(f"mp4 needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg, or "
                                  f"the omninet 'video' extra); or write a .gif instead ({e})") from None

@@ -143,11 +143,12 @@ class DummyOmniEnv:
 
 
 def make_dummy_env(task: str = "jump", robot: str = "go2", num_envs: int = 8, device: str = "cpu", seed: int = 0,
-                   cfg=None):
+                   cfg=None, env_fields=None):
     """Factory with the same keyword arguments train.py passes to gym.make; a recipe's env config (``cfg``) is kept
     as ``env.recipe_cfg`` (the dummy dynamics ignore it)."""
     env = DummyOmniEnv(num_envs=num_envs, device=device, seed=seed, task=task, robot=robot)
     env.recipe_cfg = cfg
+    env.env_fields = env_fields
     return env
 
 

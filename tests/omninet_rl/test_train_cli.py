@@ -308,3 +308,42 @@ def test_a_signal_finishes_the_iteration_saves_and_exits_non_zero(train, tmp_pat
     text = out.getvalue()
     assert f"{sig}: stopped after iteration 1: saved {run / 'model_1.pt'}" in text and "--resume" in text
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handlers are restored
+
+
+def test_generated_config_flags_reach_the_run(train, tmp_path, one_thread):
+    """``--env.<path>`` reaches every env the run builds and is stored in the run's config; ``--train.<path>``
+    overrides the preset (here a PPO coefficient); the named flags keep working beside them."""
+    seen = []
+
+    def factory(**kw):
+        seen.append(kw.get("env_fields"))
+        return make_dummy_env(**kw)
+
+    argv = ["--task", "jump", "--recipe", "none", "--num-envs", "4", "--device", "cpu", "--max-iterations", "1",
+            "--env.commands.height", "0.4", "0.6", "--env.rewards.successful_jump.weight", "30",
+            "--train.algorithm.entropy_coef", "0.002", "--train.save_interval", "7"]
+    with contextlib.redirect_stdout(io.StringIO()):
+        run = train.main(argv, log_root=tmp_path, env_factory=factory)
+    assert seen == [{"commands.height": (0.4, 0.6), "rewards.successful_jump.weight": 30.0}]
+    meta = read_checkpoint(next(run.glob("model_*.pt")))["omninet"]["train_cfg"]
+    assert meta["algorithm"]["entropy_coef"] == 0.002 and meta["save_interval"] == 7
+    assert meta["env_fields"]["commands.height"] in ([0.4, 0.6], (0.4, 0.6))
+
+
+def test_a_mistyped_config_flag_names_the_closest_fields(train, capsys):
+    with pytest.raises(SystemExit):
+        train.main(["--env.commands.heigth", "0.4", "0.6"])
+    assert "did you mean commands.height" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train.main(["--train.algorithm.entropy", "0.1"])
+    assert "algorithm.entropy_coef" in capsys.readouterr().err
+
+
+def test_make_gym_env_sets_env_fields_last():
+    from omninet_rl.training.launch import make_gym_env
+
+    env = make_gym_env("jump", "go2", num_envs=1, device="cpu", seed=0, terrain="rough",
+                       env_fields={"terrain.roughness": 0.02, "commands.height": (0.4, 0.6)})
+    cfg = env.unwrapped.cfg
+    assert cfg.terrain.type == "rough" and cfg.terrain.roughness == 0.02 and cfg.commands.height == (0.4, 0.6)
+    env.close()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from omninet_gym import make_cfg
 from omninet_rl.cli.config_reference import COMMAND, REFERENCE_PATH, generate, main, summary
-from omninet_rl.cli.fielddocs import leaf_fields
 from omninet_rl.config import TrainCfg
+from omninet_rl.overrides.fielddocs import leaf_fields
 
 
 def test_checked_in_reference_is_current():

@@ -1,0 +1,6 @@
+"""Config trees by dotted path: their settable leaves with docs (``fielddocs``) and checked overrides (``apply``)."""
+
+from omninet_rl.overrides.apply import apply_overrides
+from omninet_rl.overrides.fielddocs import leaf_fields
+
+__all__ = ["apply_overrides", "leaf_fields"]
