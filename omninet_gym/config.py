@@ -27,7 +27,7 @@ class SimCfg:
     impratio: float = 100.0
     """Frictional-to-normal impedance ratio; high values suppress slip at landing."""
     iterations: int = 100
-    """Newton iteration cap. Never <= 10: capped solvers diverged or gained energy in hop tests."""
+    """Newton iteration cap. Keep it > 10: lower caps diverge or gain energy while hopping (docs/notes/design.md)."""
     ls_iterations: int = 50
     """Line-search iteration cap."""
     tolerance: float = 1e-8
@@ -87,7 +87,7 @@ class CommandsCfg:
     """Height commands below this are stand/trot commands (authors' mask)."""
     stand_start_probability: float = 0.0
     """Share of episodes that begin with a stand command held for a ``stand_start_s`` draw and then switch to a
-    jump command: jumps from a standing start, as a user's robot begins (the ``omni`` chain's optional stage 6)."""
+    jump command: jumps from a standing start, as a user's robot begins (the jump recipe's ``stand_starts`` stage)."""
     stand_start_s: tuple[float, float] = (0.4, 2.0)
     """Range [s] of the stand before the first jump command of a stand start."""
     stand_starts_at_rest_only: bool = False

@@ -7,7 +7,6 @@ env is its first obs of the new episode). ``omninet_rl.rsl`` turns this into rsl
 
 from __future__ import annotations
 
-import dataclasses
 import warnings
 from typing import Any
 
@@ -22,9 +21,9 @@ from omninet_gym.config import CurriculumCfg, EnvCfg
 from omninet_gym.deployment import deployment_info
 from omninet_gym.mdp.commands import CommandManager
 from omninet_gym.mdp.curriculum import assist_fraction, assist_velocity, command_scale
-from omninet_gym.mdp.jump import JumpTracker
+from omninet_gym.mdp.jump import JumpTracker, episode_jump_log, touchdown_log
 from omninet_gym.mdp.kinematics import IKTargetsCfg, LegKinematics, phase_pose_targets
-from omninet_gym.mdp.observations import POLICY_LAYOUT, HeightScan, History, estimator_target, policy_obs
+from omninet_gym.mdp.observations import POLICY_LAYOUT, HeightScan, History, estimator_target_of, policy_obs
 from omninet_gym.mdp.randomization import DomainRandomizer
 from omninet_gym.mdp.rewards import RewardManager
 from omninet_gym.mdp.robot_state import RobotState
@@ -34,6 +33,7 @@ from omninet_gym.sim import make_backend
 from omninet_gym.sim.memory import check_num_envs
 from omninet_gym.sim.motors import motor_limits
 from omninet_gym.sim.terrain import prepare_terrain
+from omninet_gym.utils.checks import as_env_ids, check_action
 from omninet_gym.utils.torch_ops import normalize_device, single_threaded
 
 OBS_GROUPS: tuple[str, ...] = ("policy", "history", "estimator_target", "height_scan")
@@ -189,8 +189,8 @@ class OmniJumpEnv(gym.Env):
 
         self.prev_joint_vel = self.state.joint_vel
         self.state = RobotState.from_sim(self.backend.state(), self.terrain)
-        if diverged.any():
-            self._scrub(diverged)
+        if diverged.any():  # garbage state of blown-up envs -> finite values until their reset this step
+            self.state.scrub(diverged, self.robot.nominal_height)
         s = self.state
         self.episode_length_buf += 1
         self.common_step_counter += 1
@@ -211,15 +211,12 @@ class OmniJumpEnv(gym.Env):
         reward = self.reward_manager.compute(self)
         reward = torch.where(diverged, torch.zeros_like(reward), reward)
 
-        log: dict[str, float] = {}
-        self._log_jumps(log)
+        log = touchdown_log(self.jump, self.commands.command[:, 3], self.commands.is_jump)
         done = terminated | truncated
         reset_ids = done.nonzero().squeeze(-1)
         if reset_ids.numel():
             log.update(self.reward_manager.episode_log(reset_ids, self.max_episode_length_s))
-            jumps = self.jump.num_jumps[reset_ids].sum()
-            if jumps > 0:
-                log["Jump/episode_success_rate"] = float(self.jump.num_success[reset_ids].sum() / jumps)
+            log.update(episode_jump_log(self.jump, reset_ids))
             log.update(self.termination_manager.episode_log(reset_ids))
             self._reset_idx(reset_ids)
         n_div = int(diverged.sum())
@@ -286,39 +283,7 @@ class OmniJumpEnv(gym.Env):
 
     # -- internals -----------------------------------------------------------------------------------------
     def _check_action(self, action: Any) -> torch.Tensor:
-        if isinstance(action, np.ndarray):
-            action = torch.as_tensor(action, dtype=torch.float32, device=self.device)
-        if not isinstance(action, torch.Tensor):
-            raise ValueError(f"actions must be a torch.Tensor or numpy array of shape ({self.num_envs}, 12), got "
-                             f"{type(action).__name__}")
-        if action.shape != (self.num_envs, 12):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 12), got {tuple(action.shape)}")
-        if not action.dtype.is_floating_point:
-            raise ValueError(f"actions must be a floating-point tensor, got {action.dtype}")
-        if action.device != self.device and normalize_device(action.device) != self.device:
-            raise ValueError(f"actions are on {action.device}, the env is on {self.device}")
-        if not torch.isfinite(action).all():
-            bad = (~torch.isfinite(action).all(dim=1)).nonzero().squeeze(-1)[:5].tolist()
-            raise ValueError(f"actions contain NaN or Inf (envs {bad}...)")
-        return action.to(torch.float32)
-
-    def _scrub(self, diverged: torch.Tensor) -> None:
-        """Replace the garbage state of blown-up envs with finite values until their reset this step."""
-        for f in dataclasses.fields(self.state):
-            t = getattr(self.state, f.name)
-            mask = diverged.view(-1, *([1] * (t.dim() - 1)))
-            setattr(self.state, f.name, torch.where(mask, torch.zeros_like(t), torch.nan_to_num(t)))
-        self.state.base_quat[diverged, 0] = 1.0
-        self.state.projected_gravity[diverged, 2] = -1.0
-        self.state.base_height[diverged] = self.robot.nominal_height
-
-    def _log_jumps(self, log: dict[str, float]) -> None:
-        td = self.jump.touchdown & self.commands.is_jump
-        if td.any():
-            log["Jump/success_rate"] = float(self.jump.success[td].float().mean())
-            log["Jump/apex_error"] = float((self.jump.apex[td] - self.commands.command[td, 3]).abs().mean())
-            log["Jump/apex"] = float(self.jump.apex[td].mean())
-            log["Jump/aerial_time"] = float(self.jump.air_time[td].mean())
+        return check_action(action, self.num_envs, self.num_actions, self.device)
 
     def _curriculum(self) -> None:
         """Advance the training ramps (``omninet_gym.mdp.curriculum``): command scale and take-off assist."""
@@ -383,26 +348,8 @@ class OmniJumpEnv(gym.Env):
         self.prev_joint_vel = pj
 
     def env_ids(self, env_ids: Any = None) -> torch.Tensor:
-        """``env_ids`` as a long tensor on the env's device: None (all), an int, a sequence or tensor of ints in
-        [0, num_envs), or a bool mask of length num_envs. Negative, out-of-range or repeated ids are refused."""
-        n = self.num_envs
-        if env_ids is None:
-            return torch.arange(n, device=self.device)
-        if isinstance(env_ids, bool):
-            raise ValueError("env_ids must be ids or a bool mask, not a single bool")
-        ids = torch.as_tensor(env_ids, device=self.device)
-        if ids.dtype == torch.bool:
-            if ids.shape != (n,):
-                raise ValueError(f"a bool env_ids mask must have shape ({n},), got {tuple(ids.shape)}")
-            return ids.nonzero().squeeze(-1)
-        if ids.dtype.is_floating_point or ids.is_complex():
-            raise ValueError(f"env_ids must be integers, got {ids.dtype}")
-        ids = ids.long().reshape(-1)
-        if ids.numel() and (int(ids.min()) < 0 or int(ids.max()) >= n):
-            raise ValueError(f"env_ids must be in [0, {n}), got {ids.tolist()[:8]}")
-        if ids.unique().numel() != ids.numel():
-            raise ValueError(f"env_ids contain repeated ids: {ids.tolist()[:8]}")
-        return ids
+        """``env_ids`` as a long tensor on the env's device (:func:`omninet_gym.utils.checks.as_env_ids`)."""
+        return as_env_ids(env_ids, self.num_envs, self.device)
 
     @single_threaded
     def write_state(self, env_ids: Any, qpos: torch.Tensor, qvel: torch.Tensor) -> TensorDict:
@@ -436,20 +383,13 @@ class OmniJumpEnv(gym.Env):
             {
                 "policy": frame,
                 "history": history,
-                "estimator_target": self._estimator_target(),
+                "estimator_target": estimator_target_of(self.cfg.observations.estimator_xy, self.state, self.spawn_xy,
+                                                        self.xy_history.buf[:, 0]),
                 "height_scan": self.height_scan(self.state, self.terrain),
             },
             batch_size=[self.num_envs],
             device=self.device,
         )
-
-    def _estimator_target(self) -> torch.Tensor:
-        mode = self.cfg.observations.estimator_xy
-        if mode == "spawn":
-            return estimator_target(self.state, self.spawn_xy)
-        if mode == "window":
-            return estimator_target(self.state, self.xy_history.buf[:, 0], heading_frame=True)
-        raise ValueError(f"unknown observations.estimator_xy {mode!r}; valid: 'spawn', 'window'")
 
     # -- deployment ----------------------------------------------------------------------------------------
     def deployment_info(self) -> dict[str, Any]:

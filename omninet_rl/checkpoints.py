@@ -105,7 +105,7 @@ def read_checkpoint(path: str | os.PathLike, map_location: str | torch.device | 
 
 
 LEGACY_MOTOR = "ideal"
-"""Motor model of checkpoints written before the motor model was recorded (they were all trained on it)."""
+"""Motor model of a checkpoint whose metadata has no ``motor`` entry (such checkpoints are all ``ideal``-motor runs)."""
 
 
 def check_metadata(saved: dict, current: dict, path: str | os.PathLike = "<checkpoint>",

@@ -171,3 +171,21 @@ class JumpTracker:
         for p in phases:
             mask |= self.phase == int(p)
         return mask
+
+
+def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torch.Tensor) -> dict[str, float]:
+    """TensorBoard scalars of the jumps that landed this step (``Jump/success_rate``, ``apex_error``, ``apex``,
+    ``aerial_time``: means over those envs); empty when none landed."""
+    td = jump.touchdown & is_jump_cmd
+    if not td.any():
+        return {}
+    return {"Jump/success_rate": float(jump.success[td].float().mean()),
+            "Jump/apex_error": float((jump.apex[td] - height_cmd[td]).abs().mean()),
+            "Jump/apex": float(jump.apex[td].mean()),
+            "Jump/aerial_time": float(jump.air_time[td].mean())}
+
+
+def episode_jump_log(jump: JumpTracker, env_ids: torch.Tensor) -> dict[str, float]:
+    """``Jump/episode_success_rate`` of the episodes of ``env_ids`` ending now (successes / jumps), if any jumped."""
+    jumps = jump.num_jumps[env_ids].sum()
+    return {"Jump/episode_success_rate": float(jump.num_success[env_ids].sum() / jumps)} if jumps > 0 else {}

@@ -143,3 +143,13 @@ class HeightScan:
             h = terrain(pts[..., :2])
         rel = s.base_pos[:, 2:3] - self.offset - h
         return rel.clamp(-self.cfg.scan_clip, self.cfg.scan_clip) * self.cfg.scan_scale
+
+
+def estimator_target_of(mode: str, s: RobotState, spawn_xy: torch.Tensor, window_start_xy: torch.Tensor) -> torch.Tensor:
+    """:func:`estimator_target` in the frame ``ObservationsCfg.estimator_xy`` names: ``spawn`` (x, y from the spawn
+    point) or ``window`` (from the position at the start of the history window, heading frame). Shape (N, 10)."""
+    if mode == "spawn":
+        return estimator_target(s, spawn_xy)
+    if mode == "window":
+        return estimator_target(s, window_start_xy, heading_frame=True)
+    raise ValueError(f"unknown observations.estimator_xy {mode!r}; valid: 'spawn', 'window'")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import torch
@@ -85,3 +86,15 @@ class RobotState:
             foot_force=s.foot_force,
             body_contact_force=s.body_contact_force,
         )
+
+
+    def scrub(self, diverged: torch.Tensor, nominal_height: float) -> None:
+        """Replace the state of the ``diverged`` envs (bool, (N,)) with finite values (zeros, an upright base at
+        ``nominal_height``) in place, so nothing downstream sees NaN before those envs reset."""
+        for f in dataclasses.fields(self):
+            t = getattr(self, f.name)
+            mask = diverged.view(-1, *([1] * (t.dim() - 1)))
+            setattr(self, f.name, torch.where(mask, torch.zeros_like(t), torch.nan_to_num(t)))
+        self.base_quat[diverged, 0] = 1.0
+        self.projected_gravity[diverged, 2] = -1.0
+        self.base_height[diverged] = nominal_height

@@ -74,9 +74,9 @@ class TerrainHeights:
         """How far (n,) to move spawns ``qpos`` (n, 7 + 12) up or down from their base height so that the lowest
         foot sphere of each starts ``margin`` above the ground under it and no other foot is inside the ground.
         ``feet_b`` (n, 4, 3): the base-frame foot centres of the spawned pose, which the initial joint noise moves
-        up to 10 cm from the home pose's. At the home height, extended legs started deep in the ground (the contact solver
-        threw them out and tipped the robot over before its first step: 64 of 400 robots on 4 cm bumps) and
-        tucked ones dropped from up to 15 cm (a bounce the policy had to catch)."""
+        up to 10 cm from the home pose's. Reason: at a fixed spawn height extended legs start inside the ground (the
+        contact solver throws them out and tips the robot over) and tucked ones drop from up to 15 cm
+        (docs/notes/design.md, "Terrain")."""
         feet = qpos[:, None, :3] + quat_rotate(qpos[:, None, 3:7].expand(-1, 4, -1), feet_b)  # world (n, 4, 3)
         need = self(feet[..., :2]) + foot_radius + margin - feet[..., 2]  # (n, 4): each foot down
         return need.max(dim=1).values

@@ -277,7 +277,7 @@ def motor_for(agent: Any, motor: str | None) -> str | None:
 
 
 def policy_motor(info: dict[str, Any]) -> str:
-    """The motor model a deployment JSON names (``ideal`` for exports made before motor models were recorded)."""
+    """The motor model a deployment JSON names (``ideal`` for a JSON without a ``motor`` entry)."""
     motor = info.get("motor")
     return str(motor.get("model")) if isinstance(motor, dict) else "ideal"
 

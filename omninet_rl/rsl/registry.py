@@ -28,13 +28,13 @@ LEGACY_NAMES: dict[str, str] = {
     "omninet_rl.symmetry:mirror_augment": SYMMETRY_FUNC,
     "rsl_rl.models:MLPModel": CRITIC_CLASS,
 }
-"""The import paths older checkpoints store -> today's key."""
+"""Import paths a checkpoint may store instead of a registry key -> that key (read, never written)."""
 
 _KEYS = ("class_name", "data_augmentation_func")
 
 
 def registry_key(name: str) -> str:
-    """``name`` as a registry key (older checkpoints' import paths mapped; other strings, such as rsl-rl's own
+    """``name`` as a registry key (import paths of :data:`LEGACY_NAMES` mapped; other strings, such as rsl-rl's own
     simple class names like ``GaussianDistribution``, unchanged)."""
     return LEGACY_NAMES.get(name, name)
 
@@ -54,8 +54,8 @@ def resolve_cfg(cfg: Any) -> Any:
 
 
 def canonical_cfg(cfg: Any) -> Any:
-    """A deep copy of a stored config with older import paths replaced by registry keys (what is compared and
-    stored again)."""
+    """A deep copy of a stored config with the import paths of :data:`LEGACY_NAMES` replaced by registry keys (what
+    is compared and stored again)."""
     if isinstance(cfg, dict):
         return {k: registry_key(v) if k in _KEYS and isinstance(v, str) else canonical_cfg(v) for k, v in cfg.items()}
     if isinstance(cfg, list):

@@ -69,7 +69,7 @@ def load_actor(path: str | os.PathLike) -> tuple[EstimatorActorModel, dict, dict
     """(actor with trained weights in eval mode, metadata, raw checkpoint) from a checkpoint file."""
     loaded = read_checkpoint(path)
     meta = loaded[CHECKPOINT_KEY]
-    meta["actor_cfg"] = canonical_cfg(meta["actor_cfg"])  # older checkpoints name import paths
+    meta["actor_cfg"] = canonical_cfg(meta["actor_cfg"])  # a checkpoint may name import paths instead of keys
     actor = build_actor(meta)
     try:
         actor.load_state_dict(loaded["actor_state_dict"])

@@ -4,7 +4,7 @@
   <option timestep="0.005" integrator="implicitfast" cone="pyramidal" impratio="100" solver="Newton" iterations="100" ls_iterations="50" tolerance="1e-8"/>
   <visual><global offwidth="1280" offheight="720"/></visual>
   <asset>
-    <!-- 24 m x 24 m at 0.1 m resolution; heights are written by omninet_gym.terrain at load time -->
+    <!-- 24 m x 24 m at 0.1 m resolution; heights are written by omninet_gym.sim.terrain at load time -->
     <hfield name="terrain" nrow="241" ncol="241" size="12 12 0.2 0.1"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.5 0.55 0.6" rgb2="0.44 0.48 0.53" width="200" height="200" mark="edge" markrgb="0.85 0.85 0.85"/>
     <material name="grid" texture="grid" texrepeat="4 4" texuniform="true"/>

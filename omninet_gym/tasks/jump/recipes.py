@@ -21,7 +21,7 @@ OMNI_COMMAND_RANGES: dict[str, object] = {
 JUMP_OPTIONS = {"rewards": "flight_authors", "terminations": "authors", "estimator_xy": "window",
                 "commands": "in_place"}
 """Starting env of the jump recipes: the authors' weights with the height term paid in flight (Table I's in-flight
-pose terms made a hopping policy hop lower), their termination set (calf contacts penalised, not terminal: hard
+pose terms make a hopping policy hop lower), their termination set (calf contacts penalised, not terminal: hard
 landings touch a calf), the estimator's x, y over the history window (the spawn-relative target is unlearnable),
 heights-only commands (the authors' first curriculum stage)."""
 

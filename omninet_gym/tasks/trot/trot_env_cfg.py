@@ -18,7 +18,8 @@ class TrotRewardsCfg:
     lin_vel_tracking: RewardTerm = term(R.lin_vel_tracking, 2.0)
     """Authors' walking value (config comment: "2 just for walking")."""
     ang_vel_tracking: RewardTerm = term(R.ang_vel_tracking, 2.0)
-    """Twice the authors' walking value 1.0, at which a trot policy turned at a third of the commanded rate."""
+    """Twice the authors' walking value 1.0, at which the trot turns at a third of the commanded rate
+    (docs/notes/training.md, "The trot partner")."""
     orientation: RewardTerm = term(R.orientation, -0.8)
     joint_angle_landing: RewardTerm = term(R.joint_angle_landing, -0.12)
     """Stay near the nominal pose while on the ground."""
@@ -35,14 +36,14 @@ class TrotRewardsCfg:
     stand_still: RewardTerm = term(R.stand_still, -0.1)
     lin_vel_progress: RewardTerm = term(R.lin_vel_progress, 1.0)
     """Planar velocity along the command / commanded speed, in [0, 1]: near the command the tracking kernel is flat
-    (0.33 of 0.4 m/s sideways still pays e^{-4 * 0.07^2} = 0.98), and without this term the trot went sideways at
-    0.8 of the commanded speed. Trained long with it the trot overshoots sideways (1.24-1.37 x after 300
-    iterations; the shipped policy is 51 iterations in: docs/notes/training.md, "The trot partner")."""
+    (0.33 of 0.4 m/s sideways still pays e^{-4 * 0.07^2} = 0.98), so without this term the trot stays short of the
+    lateral command. With it the lateral speed passes the command and keeps rising with training
+    (docs/notes/training.md, "The trot partner")."""
 
 
 def trot_commands(resampling_time_s: float = 10.0) -> CommandsCfg:
     """Always "no jump" (paper III-D: the jump and height terms removed), lateral range past the 0.4 m/s the
-    controller commands (the default +-0.5 left it near the edge)."""
+    controller commands, so that command lies inside the trained range, away from its edge."""
     return CommandsCfg(stand_probability=1.0, min_speed=0.1, lin_vel_y=(-0.6, 0.6), resampling_time_s=resampling_time_s)
 
 
