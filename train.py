@@ -9,6 +9,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # before torch is imported 
 
 from omninet_rl.cli.train import *  # noqa: F403  (the CLI's names, for scripts and tests that import train)
 from omninet_rl.cli.train import main
+from omninet_rl.cli.train_args import *  # noqa: F403
 
 if __name__ == "__main__":
     main()

@@ -260,7 +260,7 @@ def native_bf16() -> bool:
 
 
 def _cpu(robot: str) -> TrainCfg:
-    # Sized for a 2-core CPU; numbers and reasoning in docs/notes/design.md ("presets").
+    # Sized for a 2-core CPU; numbers and reasoning in docs/notes/design.md ("Configuration and presets").
     # 1024 envs x 24 steps = 24 576 samples/iteration, mini-batches of 6 144; bf16 autocast for the update where the
     # CPU has native bf16, fp32 elsewhere.
     cfg = TrainCfg(preset="cpu", num_envs=1024, max_iterations=1500, device="cpu")
@@ -269,9 +269,9 @@ def _cpu(robot: str) -> TrainCfg:
 
 
 def _trot(robot: str) -> TrainCfg:
-    # The trot partner on a CPU (docs/notes/training.md "Trot"): the cpu preset's update at 512 envs (a trot needs fewer
-    # samples per iteration than a jump), estimator x, y over the history window; with --init-policy a critic
-    # warm-up first. The task stays a flag: python train.py --task trot --preset trot.
+    # The trot partner on a CPU (docs/notes/training.md, "The trot partner"): the cpu preset's update at 512 envs (a
+    # trot needs fewer samples per iteration than a jump), estimator x, y over the history window; with --init-policy a
+    # critic warm-up first. The task stays a flag: python train.py --task trot --preset trot.
     cfg = _cpu(robot)
     cfg.preset = "trot"
     cfg.task = "trot"

@@ -74,8 +74,8 @@ class SwitchCfg:
     (0: the first sign change of the slope; > 0 ignores estimator noise on the way down)."""
     min_stand_steps: int = 0
     """After a switch, stand at least this many steps before a held jump request starts the next jump (0: right
-    after the switch). A pause on the stand command breaks the jump policy's rhythm: on the paper demo with the
-    shipped pair, 25 steps (0.5 s) gave 27-44 % successful jumps against 59-65 % with 0 (docs/evaluation.md)."""
+    after the switch). A pause on the stand command breaks the jump policy's rhythm (paper demo, shipped pair:
+    27-44 % successful jumps at 25 steps (0.5 s), 59-65 % at 0; docs/evaluation.md)."""
     takeoff_timeout_steps: int = 150
     """A jump that never reaches ``airborne_height`` within this many steps (3 s) gives up; 0 waits forever."""
     continuous: bool = True
@@ -92,8 +92,8 @@ class SwitchCfg:
     handover_settle_steps: int = 25
     """After a jump (its switch, or a withdrawn request's return to STAND) the jump policy keeps the robot, on the
     stand command, for this many steps (0.5 s) before the trot policy may take over: handed over at once, the trot
-    policy got robots still carrying a jump's momentum or mid-push (paper demo: 5-8 falls in 30 trials with 0, none
-    at a hand-over with 25; docs/evaluation.md). It applies once the request has ended, not between held jumps with
+    policy gets robots still carrying a jump's momentum or mid-push (paper demo: 5-8 falls in 30 trials at 0, none
+    at 25; docs/evaluation.md). It applies once the request has ended, not between held jumps with
     ``trot_between_jumps``."""
 
 

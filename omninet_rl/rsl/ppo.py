@@ -16,7 +16,7 @@ from torch import nn
 from omninet_rl.rsl.actor import EstimatorActorModel
 
 RSL_RL_VERSION = "5.5.1"
-"""The rsl-rl-lib version :meth:`EstimatorPPO.update` was re-implemented from."""
+"""The rsl-rl-lib version whose ``PPO.update`` :meth:`EstimatorPPO.update` re-implements."""
 
 PPO_UPDATE_SHA256 = "70ae0e38b5fc39e2"
 """First 16 hex digits of sha256(inspect.getsource(rsl_rl PPO.update)) in 5.5.1; a test guards it."""

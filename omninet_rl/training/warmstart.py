@@ -48,7 +48,8 @@ class WarmStartCfg:
     """Policy std set after cloning (PPO's exploration around the cloned mean)."""
     ppo_learning_rate: float = 1e-4
     """PPO's starting learning rate after cloning (the KL schedule adapts it from there): a fresh Adam's first
-    steps move every weight by about the lr, and at 1e-3 the first update undid the cloning (fall rate x5)."""
+    steps move every weight by about the lr, so at 1e-3 the first update undoes the cloning (fall rate x5;
+    docs/notes/training.md, "The demonstration warm start: why and what it measured")."""
     fit_critic: bool = True
     """Also fit the critic to the demonstrations' discounted returns."""
     seed: int = 0

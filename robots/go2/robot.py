@@ -18,10 +18,10 @@ GO2 = RobotSpec(
     aerial_feet=((0.201, 0.144, -0.146), (-0.279, 0.144, -0.146)),
     pre_landing_feet=((0.194, 0.156, -0.316), (-0.193, 0.156, -0.316)),
     ik_hip_angle=0.04,  # authors' IK comment "go2: 4, aliengo: 6" (x 0.01 rad)
-    # the stage-5 jump policy's stand on a stand command (iteration 3149; 200 randomised robots, 1-3 s): thighs
-    # 0.58-0.65, calves -0.86 to -0.96, base 0.41 m; hips at the default angle
+    # the straight-legged stand a trained jump policy holds on a stand command (thighs 0.58-0.65, calves -0.86 to
+    # -0.96, base 0.41 m: docs/notes/design.md, "Robot models"); hips at the default angle
     stand_joint_pos=leg_pose((-0.05, 0.65, -0.92), (-0.05, 0.61, -0.86)),
-    # the vendor's curve (robots/make_models.py GO2_M8010) is the default; the pure line and the ideal servo stay
+    # the vendor's curve (robots/tables.py GO2_M8010) is the default; the pure line and the ideal servo are options
     motors=("unitree", "dcmotor", "ideal"),
     default_motor="unitree",
 )

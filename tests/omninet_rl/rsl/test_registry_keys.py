@@ -9,7 +9,7 @@ from omninet_rl.config import make_train_cfg
 from omninet_rl.rsl.registry import CLASSES, LEGACY_NAMES, canonical_cfg, registry_key, resolve_cfg
 from omninet_rl.rsl.runner import load_actor
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 CHECKPOINTS = sorted([*ROOT.glob("robots/*/policies/*.pt"), *ROOT.glob("checkpoints/*.pt")])
 
 

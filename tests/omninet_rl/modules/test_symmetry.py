@@ -10,8 +10,7 @@ from tensordict import TensorDict
 from omninet_gym import make_cfg, make_env
 from omninet_gym.mdp.observations import POLICY_LAYOUT, layout_slices
 from omninet_rl.modules import symmetry as S
-
-from .helpers import fill_rollout, make_runner, one_thread, small_cfg
+from tests.omninet_rl.helpers import fill_rollout, make_runner, one_thread, small_cfg
 
 __all__ = ["one_thread"]
 

@@ -7,8 +7,7 @@ import json
 from omninet_rl import evaluation as ev
 from omninet_rl.evaluation.commands import SCRIPTS, Segment
 from omninet_rl.evaluation.scripts import SegmentKind, evaluate_script, segment_kind
-
-from .play_helpers import HopAgent
+from tests.omninet_rl.play_helpers import HopAgent
 
 
 def test_segment_kinds_of_the_paper_script():

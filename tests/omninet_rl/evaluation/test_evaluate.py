@@ -12,8 +12,7 @@ import pytest
 
 from omninet_rl import evaluation as ev
 from omninet_rl.deploy.policy import ZeroAgent
-
-from .play_helpers import HopAgent
+from tests.omninet_rl.play_helpers import HopAgent
 
 DT = 0.02
 

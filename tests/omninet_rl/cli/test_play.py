@@ -14,10 +14,9 @@ import torch
 
 import omninet_rl.deploy.policy as policy_mod
 from omninet_gym import make_env
+from tests.omninet_rl.play_helpers import rrd_entities, rrd_verify, write_random_onnx
 
-from .play_helpers import rrd_entities, rrd_verify, write_random_onnx
-
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(ROOT))
 import play  # noqa: E402
 

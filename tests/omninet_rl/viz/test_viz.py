@@ -9,8 +9,7 @@ import rerun as rr
 
 from omninet_rl.deploy.controller import ControlLoop
 from omninet_rl.viz import recording as viz
-
-from .play_helpers import HopAgent, rrd_entities, rrd_verify
+from tests.omninet_rl.play_helpers import HopAgent, rrd_entities, rrd_verify
 
 PRIMITIVES = {
     mujoco.mjtGeom.mjGEOM_BOX: rr.Boxes3D,

@@ -10,12 +10,11 @@ import torch
 
 from omninet_rl.deploy.policy import PolicyError
 from omninet_rl.training.init_policy import init_from_onnx
-
-from .helpers import fill_rollout, make_runner, one_thread, small_cfg
+from tests.omninet_rl.helpers import fill_rollout, make_runner, one_thread, small_cfg
 
 __all__ = ["one_thread"]
 
-SHIPPED = Path(__file__).resolve().parents[2] / "robots" / "go2" / "policies" / "jump.onnx"
+SHIPPED = Path(__file__).resolve().parents[3] / "robots" / "go2" / "policies" / "jump.onnx"
 
 
 def test_import_reproduces_the_onnx_policy_and_sets_std_and_lr(one_thread):

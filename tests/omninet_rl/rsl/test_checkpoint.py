@@ -23,12 +23,11 @@ from omninet_rl.checkpoints import (
     resolve_checkpoint,
     slim_checkpoint,
 )
-
-from .helpers import fill_rollout, make_runner, one_thread, small_cfg, state_tensors
+from tests.omninet_rl.helpers import fill_rollout, make_runner, one_thread, small_cfg, state_tensors
 
 __all__ = ["one_thread"]
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture

@@ -7,8 +7,7 @@ import importlib.metadata
 import torch
 
 from omninet_rl import rsl as adapter
-
-from .dummy_env import DummyOmniEnv
+from tests.omninet_rl.dummy_env import DummyOmniEnv
 
 
 def test_rsl_rl_ppo_update_is_the_reimplemented_one():

@@ -14,13 +14,12 @@ import yaml
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from omninet_rl.checkpoints import list_checkpoints, read_checkpoint
-
-from .dummy_env import make_dummy_env
-from .helpers import one_thread
+from tests.omninet_rl.dummy_env import make_dummy_env
+from tests.omninet_rl.helpers import one_thread
 
 __all__ = ["one_thread"]
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture(scope="module")

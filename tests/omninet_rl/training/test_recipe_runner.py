@@ -14,9 +14,8 @@ from omninet_gym.recipe import Recipe, Stage
 from omninet_gym.registry import RECIPES
 from omninet_rl.checkpoints import read_checkpoint
 from omninet_rl.training.recipe import RECIPE_KEY, apply_algorithm, check_algorithm_deltas, run_recipe
-
-from .dummy_env import make_dummy_env
-from .helpers import make_runner, one_thread, small_cfg
+from tests.omninet_rl.dummy_env import make_dummy_env
+from tests.omninet_rl.helpers import make_runner, one_thread, small_cfg
 
 __all__ = ["one_thread"]
 

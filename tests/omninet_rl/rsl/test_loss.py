@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from .helpers import fill_rollout, make_runner, one_thread, small_cfg
+from tests.omninet_rl.helpers import fill_rollout, make_runner, one_thread, small_cfg
 
 __all__ = ["one_thread"]
 

@@ -13,8 +13,7 @@ import torch
 from tensordict import TensorDict
 
 from omninet_rl.cli import export as export_mod
-
-from .helpers import fill_rollout, make_runner, one_thread, small_cfg
+from tests.omninet_rl.helpers import fill_rollout, make_runner, one_thread, small_cfg
 
 __all__ = ["one_thread"]
 

@@ -10,8 +10,7 @@ import pytest
 import torch
 
 from omninet_rl.deploy.controller import ControlLoop, Mode, Net, SwitchCfg, SwitchStateMachine
-
-from .play_helpers import HopAgent, write_random_onnx
+from tests.omninet_rl.play_helpers import HopAgent, write_random_onnx
 
 JUMP_CMD = np.array([[0.0, 0.0, 0.0, 0.62]])
 STAND_CMD = np.array([[0.0, 0.0, 0.0, 0.32]])

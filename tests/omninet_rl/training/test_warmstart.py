@@ -13,8 +13,7 @@ from omninet_gym.mdp.observations import COMMAND_COLUMNS as CMD
 from omninet_gym.mdp.observations import POLICY_DIM
 from omninet_rl.training.demos import PARAM_NAMES, DemoCfg, ScriptedHopper, collect_demos, sample_params
 from omninet_rl.training.warmstart import WarmStartCfg, clone, warm_start
-
-from .helpers import one_thread  # noqa: F401  (fixture)
+from tests.omninet_rl.helpers import one_thread  # noqa: F401  (fixture)
 
 
 @pytest.fixture
@@ -95,7 +94,7 @@ def test_dagger_rollout_keeps_the_given_command(hop_env):
 
 
 def test_clone_reduces_the_imitation_loss(one_thread):  # noqa: F811
-    from .helpers import make_runner, small_cfg
+    from tests.omninet_rl.helpers import make_runner, small_cfg
 
     runner = make_runner(small_cfg(num_envs=64))
     alg = runner.alg
@@ -112,8 +111,7 @@ def test_clone_reduces_the_imitation_loss(one_thread):  # noqa: F811
 
 def test_warm_start_on_the_real_env_sets_std(one_thread):  # noqa: F811
     from omninet_rl.rsl import OmniNetRunner
-
-    from .helpers import small_cfg
+    from tests.omninet_rl.helpers import small_cfg
 
     cfg = small_cfg(num_envs=16)
     env = make_env("jump", "go2", num_envs=16, seed=0, terminations="authors")
