@@ -270,14 +270,13 @@ def _cpu(robot: str) -> TrainCfg:
 
 def _trot(robot: str) -> TrainCfg:
     # The trot partner on a CPU (docs/notes/training.md, "The trot partner"): the cpu preset's update at 512 envs (a
-    # trot needs fewer samples per iteration than a jump), estimator x, y over the history window; with --init-policy a
-    # critic warm-up first. The task stays a flag: python train.py --task trot --preset trot.
+    # trot needs fewer samples per iteration than a jump; the estimator frame is the trot task's own, OmniTrot-*); with
+    # --init-policy a critic warm-up first. The task stays a flag: python train.py --task trot --preset trot.
     cfg = _cpu(robot)
     cfg.preset = "trot"
     cfg.task = "trot"
     cfg.num_envs = 512
     cfg.max_iterations = 1500
-    cfg.env_overrides = {"estimator_xy": "window"}
     return cfg
 
 

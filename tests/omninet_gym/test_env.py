@@ -246,3 +246,22 @@ def test_every_registered_id_is_a_declared_config():
             assert env_cfg.rewards.feet_air_time.params["threshold"] == 0.25
     env = gym.make("OmniTrot-Aliengo-Play-v0", num_envs=1)
     assert type(env.cfg).__name__ == "AliengoTrotPlayEnvCfg"
+
+
+@pytest.mark.parametrize("robot", ["go2", "aliengo"])
+def test_the_trot_id_is_the_env_its_shipped_policy_trained_on(robot):
+    """``gym.make("OmniTrot-<Robot>-Play-v0")`` on the policy's motors + the shipped trot ONNX: the same estimator
+    frame, no mismatch warning."""
+    import warnings
+
+    from omninet_rl.deploy.policy import find_shipped, load_onnx, motor_for, require_compatible
+
+    path = find_shipped(robot, "trot")
+    if path is None:
+        pytest.skip(f"no shipped {robot} trot policy")
+    agent = load_onnx(path)
+    env = gym.make(task_id("trot", robot, play=True), num_envs=1, motor=motor_for(agent, None))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        require_compatible(agent, env.unwrapped.deployment_info(), "trot")
+    env.close()

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from omninet_gym.config import CommandsCfg, DomainRandCfg, EnvCfg, RewardTerm, TerminationsCfg, term
+from omninet_gym.config import CommandsCfg, DomainRandCfg, EnvCfg, ObservationsCfg, RewardTerm, TerminationsCfg, term
 from omninet_gym.mdp import rewards as R
 from omninet_gym.tasks.play import HELD, play_randomization, play_terminations
 
@@ -59,6 +59,8 @@ class TrotEnvCfg(EnvCfg):
     randomization: DomainRandCfg = field(default_factory=lambda: DomainRandCfg(landing_start_fraction=0.3))
     """Table II plus landing starts: 30 % of episodes begin as a jump's landing, the states the trot policy takes
     over from in the trot <-> jump controller."""
+    observations: ObservationsCfg = field(default_factory=lambda: ObservationsCfg(estimator_xy="window"))
+    """The estimator's base x, y over the history window (heading frame): what the shipped trot policies estimate."""
 
 
 @dataclass
