@@ -53,6 +53,7 @@ from omninet_rl.evaluation import (
 from omninet_rl.evaluation.commands import SCRIPTS, STAND, CommandSource, load_script
 from omninet_rl.evaluation.console import print_metrics, print_segments
 from omninet_rl.evaluation.rollout import rollout
+from omninet_rl.overrides.flags import config_overrides
 from omninet_rl.viz.recording import RerunLogger
 from omninet_rl.viz.video import VideoError, VideoRecorder
 
@@ -213,7 +214,7 @@ def play(args: argparse.Namespace, agent: Any, trot: Any, flags: dict[str, float
 
     env = make_env(args.task, args.robot, num_envs=args.num_envs, seed=args.seed, device=args.device,
                    cfg=eval_env_cfg(args.task, args.robot, args.terrain, randomize=False,
-                                    motor=motor_for(agent, args.motor)))
+                                    motor=motor_for(agent, args.motor), env_fields=config_overrides(args, "env")))
     try:
         info = env.deployment_info()
         require_compatible(agent, info, args.task)

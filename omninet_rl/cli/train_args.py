@@ -12,10 +12,10 @@ from omninet_robots import MOTORS
 
 from omninet_gym.registry import DEFAULT_RECIPE, TASK_IDS, get_recipe
 from omninet_gym.tasks.presets import REWARD_PRESETS, make_cfg
-from omninet_rl.cli.config_args import add_config_args, config_overrides
 from omninet_rl.config import LOGGERS, PRESET_TASKS, PRESETS, ROBOTS, TASKS, TrainCfg, make_train_cfg
 from omninet_rl.modules.estimator import OBS_VARIANTS
 from omninet_rl.overrides import apply_overrides
+from omninet_rl.overrides.flags import add_config_args, config_overrides
 
 
 def _positive_int(text: str) -> int:

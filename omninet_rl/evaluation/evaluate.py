@@ -29,6 +29,7 @@ from typing import Any
 from omninet_robots import MOTORS
 
 from omninet_gym import make_cfg
+from omninet_gym.tasks.presets import make_eval_cfg
 from omninet_rl.deploy.controller import SwitchCfg
 from omninet_rl.deploy.policy import (
     Agent,
@@ -55,6 +56,7 @@ from omninet_rl.evaluation.report import fmt_summary, markdown_report
 from omninet_rl.evaluation.scripts import evaluate_script, markdown_script_report
 from omninet_rl.evaluation.trace import Trace
 from omninet_rl.evaluation.trials import TRAINING_SEEDS_HINT, EvalCfg, nan_to_none, run_command
+from omninet_rl.overrides.flags import add_config_args
 from omninet_rl.viz import plots
 
 
@@ -160,6 +162,7 @@ def add_eval_args(p: argparse.ArgumentParser) -> None:
                         "torque at any speed)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNGs")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default eval/<task>-<robot>_<time>)")
+    add_config_args(p, "env", make_eval_cfg("jump", "go2"), "evaluation env config (set on top of the flags above)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,6 +31,8 @@ from omninet_rl.evaluation.metrics import (
 )
 from omninet_rl.evaluation.rollout import rollout
 from omninet_rl.evaluation.trace import Trace
+from omninet_rl.overrides import apply_overrides
+from omninet_rl.overrides.flags import config_overrides
 
 TRAINING_SEEDS_HINT = "train.py seeds rank r with seed + r (default seed 1)"
 
@@ -53,6 +56,8 @@ class EvalCfg:
     """Peak-to-peak bump height [m] of the rough terrain (None: the env's, 0.04)."""
     device: str = "cpu"
     """Torch device of the evaluation env (policies run on the CPU; observations and actions are moved)."""
+    env_fields: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """``EnvCfg`` fields by dotted path (``--env.<path> VALUE``), set last on the evaluation env."""
     motor: str | None = None
     """Motor model of the evaluation env (``omninet_robots.MOTORS``; None: the one the policy was trained on, the
     robot's default for an agent without a contract); a policy may be scored on another than its own."""
@@ -74,16 +79,19 @@ class EvalCfg:
         return cls(trials=args.trials, duration_s=args.duration, seed=args.eval_seed, randomize=not args.no_randomize,
                    terrain=args.terrain, controller=args.controller, plots=not args.no_plots,
                    terminations=args.terminations, motor=args.motor, device=args.device,
-                   roughness=getattr(args, "roughness", None))
+                   roughness=getattr(args, "roughness", None), env_fields=config_overrides(args, "env"))
 
 
 
 
 def eval_env_cfg(task: str, robot: str, terrain: str = "flat", randomize: bool = False,
-                 terminations: str = "paper", motor: str | None = None, roughness: float | None = None) -> Any:
-    """The evaluation env preset (``omninet_gym.tasks.presets.make_eval_cfg``)."""
-    return make_eval_cfg(task, robot, terrain=terrain, randomize=randomize, terminations=terminations, motor=motor,
-                         roughness=roughness)
+                 terminations: str = "paper", motor: str | None = None, roughness: float | None = None,
+                 env_fields: Mapping[str, Any] | None = None) -> Any:
+    """The evaluation env preset (``omninet_gym.tasks.presets.make_eval_cfg``) with ``env_fields`` (dotted
+    ``EnvCfg`` paths) set last."""
+    cfg = make_eval_cfg(task, robot, terrain=terrain, randomize=randomize, terminations=terminations, motor=motor,
+                        roughness=roughness)
+    return apply_overrides(cfg, env_fields) if env_fields else cfg
 
 
 # -- running ------------------------------------------------------------------------------------------------
@@ -103,7 +111,7 @@ def open_trials(agent: Agent, task: str, robot: str, cfg: EvalCfg, env_seed: int
     controller with ``cfg.controller``), with both policies checked against the env; the caller closes the env."""
     env = make_env(task, robot, num_envs=cfg.trials, seed=env_seed, device=cfg.device,
                    cfg=eval_env_cfg(task, robot, cfg.terrain, cfg.randomize, cfg.terminations,
-                                    motor_for(agent, cfg.motor), cfg.roughness))
+                                    motor_for(agent, cfg.motor), cfg.roughness, cfg.env_fields))
     try:
         require_compatible(agent, env.deployment_info(), task)
         if trot_agent is not None:

@@ -3,7 +3,7 @@
 A config field is documented by the string literal right after it (the convention of ``omninet_gym.config`` and
 ``omninet_rl.config``, as in mjlab). :func:`field_docs` reads those strings back from the source; :func:`leaf_fields`
 walks a tree of dataclasses and lists every field a flag or an override can set, with its dotted path, resolved type,
-default and doc. Both are what ``omninet_rl.cli.config_args`` (the ``--env.*`` / ``--train.*`` flags) and
+default and doc. Both are what ``omninet_rl.overrides.flags`` (the ``--env.*`` / ``--train.*`` flags) and
 ``omninet_rl.cli.config_reference`` (``docs/configuration.md``) are generated from. Standard library only.
 """
 

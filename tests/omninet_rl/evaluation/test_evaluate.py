@@ -279,3 +279,14 @@ def test_a_scripted_run_reports_each_segment_apart():
     assert (rows[0]["jumps"], rows[0]["apex"]) == (0, None)
     assert (rows[1]["jumps"], rows[1]["successful"]) == (2, 1) and rows[1]["apex"] == pytest.approx(0.56)
     assert rows[1]["fwd"] == 0.0 and rows[2]["fwd"] == pytest.approx(0.7)  # NaN cycles left out
+
+
+def test_env_flags_reach_the_evaluation_env():
+    """``--env.<path>`` of ``evaluate`` / ``play.py --eval`` is set last on the evaluation env."""
+    args = ev.build_parser().parse_args(["--agent", "zero", "--env.terrain.roughness", "0.02",
+                                         "--env.commands.stand_height", "0.3"])
+    cfg = ev.EvalCfg.from_args(args)
+    assert cfg.env_fields == {"terrain.roughness": 0.02, "commands.stand_height": 0.3}
+    env_cfg = ev.eval_env_cfg("jump", "go2", "rough", env_fields=cfg.env_fields)
+    assert env_cfg.terrain.type == "rough" and env_cfg.terrain.roughness == 0.02
+    assert env_cfg.commands.stand_height == 0.3
