@@ -9,7 +9,7 @@ A :class:`Recipe` starts from a task preset (``env_options``: the ``gym.make`` k
 * ``command_ramp`` / ``takeoff_assist``: the command curriculum and the annealed take-off assist
   (``omninet_gym.mdp.curriculum``), both counted from the stage's start;
 * ``algorithm``: ``omninet_rl.config.AlgorithmCfg`` fields (entropy bonus, learning rate, ...);
-* ``warm_start``: the demonstration warm start (``omninet_rl.training.warmstart``) before the stage's first iteration.
+* ``warm_start``: the demonstration warm start (``omninet_rl.training.start``) before the stage's first iteration.
 
 The env of an iteration is :func:`env_cfg_at`: a pure function of the recipe and the iteration, so a run resumes
 anywhere. Iterations become env steps through the runner's own rollout length (``steps_per_iteration``). The

@@ -149,7 +149,7 @@ class TrainCfg:
     env the run builds, each recipe stage's included (they win over a stage's deltas)."""
     init_policy: str | None = None
     """An exported ONNX policy whose actor and estimator start the run (a fine-tune; not with ``--resume``; in place
-    of a recipe's warm start); ``shipped`` = the robot's shipped policy of the task (``omninet_rl.training.init_policy``)."""
+    of a recipe's warm start); ``shipped`` = the robot's shipped policy of the task (``omninet_rl.training.start``)."""
     init_policy_std: float = 0.3
     """Policy std set after ``init_policy`` is loaded (exploration around the loaded mean)."""
     init_policy_learning_rate: float = 1e-4

@@ -45,11 +45,10 @@ from omninet_rl.training.launch import (
     resolve_distributed,
     save_warm_start,
     seed_everything,
-    start_from_policy,
     write_config,
 )
 from omninet_rl.training.recipe import RECIPE_KEY, RecipePlan, plan_recipe, run_recipe
-from omninet_rl.training.warmstart import warm_start
+from omninet_rl.training.start import start_from_policy, warm_start
 
 DEFAULT_LOG_ROOT = Path("logs")
 

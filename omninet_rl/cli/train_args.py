@@ -111,7 +111,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
                    help="with --resume: accept a checkpoint trained under another motor model (fine-tuning it onto "
                         "this one); without it such a resume is refused")
     p.add_argument("--warm-start", choices=["none", "demos"], default="none",
-                   help="demos: clone scripted hops into actor, estimator and critic before PPO (omninet_rl.training.warmstart; "
+                   help="demos: clone scripted hops into actor, estimator and critic before PPO (omninet_rl.training.start; "
                         "ignored with --resume)")
     p.add_argument("--init-policy", default=None, metavar="X.onnx|shipped",
                    help="start from an exported policy's actor and estimator (a critic warm-up first); 'shipped' = the "

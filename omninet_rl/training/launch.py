@@ -22,10 +22,8 @@ import yaml
 import omninet_gym
 from omninet_gym.factory import make_env_cfg, override_cfg
 from omninet_rl.checkpoints import atomic_write, to_plain
-from omninet_rl.config import ROBOTS, TrainCfg
-from omninet_rl.deploy.policy import PolicyError, find_shipped
+from omninet_rl.config import TrainCfg
 from omninet_rl.overrides import apply_overrides
-from omninet_rl.training.init_policy import init_from_onnx
 
 EnvFactory = Callable[..., Any]
 """``factory(task=, robot=, num_envs=, device=, seed=, [cfg=]) -> env`` with the omninet_gym env contract."""
@@ -82,29 +80,6 @@ def make_gym_env(task: str, robot: str, num_envs: int, device: str, seed: int, r
     return gym.make(omninet_gym.task_id(task, robot), num_envs=num_envs, device=device, seed=seed, rewards=rewards,
                     backend=backend, estimator_xy=estimator_xy, terminations=terminations, commands=commands,
                     motor=motor, terrain=terrain, cfg=cfg)
-
-
-def start_from_policy(runner: Any, cfg: TrainCfg) -> dict:
-    """Load ``cfg.init_policy`` (an ONNX export, or ``shipped``) into the runner; schedule the critic warm-up."""
-
-    spec = cfg.init_policy
-    path = find_shipped(cfg.robot, cfg.task) if spec == "shipped" else Path(str(spec))
-    if path is None:  # a robot without its own policy starts from another robot's (the obs and actions match)
-        others = [(r, p) for r in ROBOTS if r != cfg.robot and (p := find_shipped(r, cfg.task)) is not None]
-        if not others:
-            raise SystemExit(f"error: --init-policy shipped: no shipped {cfg.task} policy for {cfg.robot}")
-        donor, path = others[0]
-        print(f"[omninet] no shipped {cfg.task} policy for {cfg.robot}: starting from {donor}'s (a cross-robot "
-              "start; actions are offsets from each robot's own default pose)", flush=True)
-    try:
-        summary = init_from_onnx(runner, path, cfg.init_policy_std, cfg.init_policy_learning_rate)
-    except PolicyError as e:
-        raise SystemExit(f"error: {e}") from None
-    runner.alg.critic_warmup_updates = cfg.critic_warmup_iterations
-    summary["critic_warmup_iterations"] = cfg.critic_warmup_iterations
-    print(f"[omninet] started from {path} (actor + estimator; max |diff| vs ONNX {summary['max_abs_error']:.1e}); "
-          f"{cfg.critic_warmup_iterations} critic warm-up iterations", flush=True)
-    return summary
 
 
 def seed_everything(seed: int) -> None:

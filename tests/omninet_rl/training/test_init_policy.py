@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from omninet_rl.deploy.policy import PolicyError
-from omninet_rl.training.init_policy import init_from_onnx
+from omninet_rl.training.start import init_from_onnx
 from tests.omninet_rl.helpers import fill_rollout, make_runner, one_thread, small_cfg
 
 __all__ = ["one_thread"]
@@ -58,10 +58,10 @@ def test_shipped_start_of_a_robot_without_its_own_policy_uses_another_robots(one
     """``--init-policy shipped`` on a robot with no shipped policy of the task starts from another robot's (same
     observation and action layout; actions are offsets from each robot's own default pose), and says so."""
     from omninet_rl.cli.train import start_from_policy
-    from omninet_rl.training import launch
+    from omninet_rl.training import start
 
-    real = launch.find_shipped
-    monkeypatch.setattr(launch, "find_shipped", lambda robot, task: None if robot == "aliengo" else real(robot, task))
+    real = start.find_shipped
+    monkeypatch.setattr(start, "find_shipped", lambda robot, task: None if robot == "aliengo" else real(robot, task))
     cfg = small_cfg(num_envs=8, robot="aliengo")
     cfg.init_policy, cfg.critic_warmup_iterations = "shipped", 3
     runner = make_runner(cfg)

@@ -12,7 +12,7 @@ from omninet_gym.env import single_threaded
 from omninet_gym.mdp.observations import COMMAND_COLUMNS as CMD
 from omninet_gym.mdp.observations import POLICY_DIM
 from omninet_rl.training.demos import PARAM_NAMES, DemoCfg, ScriptedHopper, collect_demos, sample_params
-from omninet_rl.training.warmstart import WarmStartCfg, clone, warm_start
+from omninet_rl.training.start import WarmStartCfg, clone, warm_start
 from tests.omninet_rl.helpers import one_thread  # noqa: F401  (fixture)
 
 
