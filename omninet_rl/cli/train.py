@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     flags = {k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands", "motor",
                                            "terrain") if getattr(args, k) is not None}
     env_kwargs.update(flags)
-    fields = {"env_fields": cfg.env_fields} if cfg.env_fields else {}  # --env.<path> VALUE
+    fields: dict[str, Any] = {"env_fields": cfg.env_fields} if cfg.env_fields else {}  # --env.<path> VALUE
     try:
         plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, cfg.recipe, flags, resume,
                                                            cfg.num_steps_per_env)
@@ -167,7 +167,7 @@ def train_loop(runner: Any, cfg: TrainCfg, plan: RecipePlan | None, factory: Env
         return runner.current_learning_iteration
 
     def build_env(env_cfg: Any, stage: int) -> Any:
-        fields = {"env_fields": cfg.env_fields} if cfg.env_fields else {}
+        fields: dict[str, Any] = {"env_fields": cfg.env_fields} if cfg.env_fields else {}
         return factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device,
                        seed=cfg.seed + 1000 * stage, cfg=env_cfg, **fields)
 
