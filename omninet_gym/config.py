@@ -23,7 +23,8 @@ class SimCfg:
     decimation: int = 4
     """Physics substeps per policy step: 4 x 5 ms = 50 Hz policy (docs/notes/sources.md §S1, §S11 #14)."""
     cone: str = "pyramidal"
-    """Friction cone: ``pyramidal`` is 2x faster than ``elliptic`` while hopping and as stable (docs/notes/design.md)."""
+    """Friction cone: ``pyramidal`` is 2x faster than ``elliptic`` while hopping and as stable
+    (docs/notes/design.md)."""
     impratio: float = 100.0
     """Frictional-to-normal impedance ratio; high values suppress slip at landing."""
     iterations: int = 100
@@ -148,8 +149,8 @@ class ObservationsCfg:
     """Frames H in the estimator's history (paper: 20 -> 920 inputs)."""
     estimator_xy: str = "spawn"
     """Frame of the estimator target's base (x, y): ``spawn`` = world displacement from the episode's spawn point
-    (docs/notes/sources.md §S11 #9); ``window`` = displacement over the history window, in the current heading frame (what
-    a 20-frame history can actually reveal; spawn-relative x, y grow with every step walked)."""
+    (docs/notes/sources.md §S11 #9); ``window`` = displacement over the history window, in the current heading frame
+    (what a 20-frame history can actually reveal; spawn-relative x, y grow with every step walked)."""
     scan_size: tuple[int, int] = (17, 11)
     """Height-scan points along body x and y (187 points, paper: 1.6 m x 1.0 m)."""
     scan_spacing: float = 0.1
@@ -207,7 +208,8 @@ class DomainRandCfg:
     com_shift_range: tuple[float, float] = (-0.05, 0.05)
     """CoM shift [m] (Table II)."""
     motor_strength: bool = True
-    """Scale each motor's torque per env and joint (PD gains, and for ``unitree`` / ``dcmotor`` the whole torque-speed curve)."""
+    """Scale each motor's torque per env and joint (PD gains, and for ``unitree`` / ``dcmotor`` the whole torque-speed
+    curve)."""
     motor_strength_range: tuple[float, float] = (0.9, 1.1)
     """Motor strength factor (Table II)."""
     actuation_delay: bool = True

@@ -48,8 +48,8 @@ def deployment_info(cfg: EnvCfg, joint_limits: list[list[float]], motor: MotorLi
     layout = []
     for name, _size, scale in POLICY_LAYOUT:
         start, stop = slices[name]
-        entry: dict[str, Any] = {"name": name, "start": start, "stop": stop, "scale": getattr(o, scale) if scale else 1.0,
-                                 "source": SOURCES[name]}
+        entry: dict[str, Any] = {"name": name, "start": start, "stop": stop,
+                                 "scale": getattr(o, scale) if scale else 1.0, "source": SOURCES[name]}
         if name in OFFSETS:
             entry["offset"] = OFFSETS[name]
         layout.append(entry)

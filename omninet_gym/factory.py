@@ -34,8 +34,9 @@ def make_env_cfg(
     motor: str | None = None,
 ) -> EnvCfg:
     """The declared config of ``task`` on ``robot`` with the named parts swapped in: ``rewards`` (a
-    ``omninet_gym.tasks.presets.REWARD_PRESETS`` name), ``commands`` (a ``COMMAND_STAGES`` name), ``terminations`` (a key of
-    ``TERMINATION_SETS``), ``estimator_xy``, ``terrain``, ``backend`` and ``motor`` (``omninet_robots.MOTORS``)."""
+    ``omninet_gym.tasks.presets.REWARD_PRESETS`` name), ``commands`` (a ``COMMAND_STAGES`` name), ``terminations`` (a
+    key of ``TERMINATION_SETS``), ``estimator_xy``, ``terrain``, ``backend`` and ``motor``
+    (``omninet_robots.MOTORS``)."""
     cfg = make_cfg(task, robot, rewards=rewards, play=play, commands=commands or "full")
     return override_cfg(cfg, backend=backend, terrain=terrain, estimator_xy=estimator_xy, terminations=terminations,
                         motor=motor)

@@ -13,7 +13,8 @@ A :class:`Recipe` starts from a task preset (``env_options``: the ``gym.make`` k
 
 The env of an iteration is :func:`env_cfg_at`: a pure function of the recipe and the iteration, so a run resumes
 anywhere. Iterations become env steps through the runner's own rollout length (``steps_per_iteration``). The
-mechanism that runs a recipe is ``omninet_rl.training.recipe``; the declared recipes are ``omninet_gym.tasks.<task>.config.<robot>``.
+mechanism that runs a recipe is ``omninet_rl.training.recipe``; the declared recipes are
+``omninet_gym.tasks.<task>.config.<robot>``.
 """
 
 from __future__ import annotations
@@ -167,7 +168,8 @@ def _set_path(cfg: EnvCfg, path: str, value: Any) -> EnvCfg:
     sub = getattr(cfg, section)
     names = {f.name for f in dataclasses.fields(sub)}
     if name not in names:
-        raise ValueError(f"stage env delta {path!r}: {type(sub).__name__} has no field {name!r}; valid: {sorted(names)}")
+        raise ValueError(f"stage env delta {path!r}: {type(sub).__name__} has no field {name!r}; "
+                         f"valid: {sorted(names)}")
     return dataclasses.replace(cfg, **{section: dataclasses.replace(sub, **{name: value})})
 
 

@@ -102,7 +102,8 @@ class SingleEnv(gym.Env):
 
 
 def make_vec_env(num_envs: int = 1, **kwargs: Any) -> NumpyVectorEnv:
-    """``gym.make_vec``'s entry point: the registered env at ``num_envs`` robots, seen through :class:`NumpyVectorEnv`."""
+    """``gym.make_vec``'s entry point: the registered env at ``num_envs`` robots, seen through
+    :class:`NumpyVectorEnv`."""
     return NumpyVectorEnv(make_env(num_envs=num_envs, **kwargs))
 
 

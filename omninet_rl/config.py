@@ -16,8 +16,8 @@ from omninet_robots import ROBOTS as ROBOT_SPECS
 from omninet_rl.modules.estimator import OBS_VARIANTS, estimate_index
 
 TASKS: tuple[str, ...] = ("jump", "trot")
-"""Task names (the same as ``omninet_gym.registry.task_names()``; kept here so this module imports without MuJoCo, and a test
-checks the two agree)."""
+"""Task names (the same as ``omninet_gym.registry.task_names()``; kept here so this module imports without MuJoCo, and
+a test checks the two agree)."""
 ROBOTS: tuple[str, ...] = tuple(ROBOT_SPECS)
 """Robot names: the specs of ``omninet_robots``."""
 LOGGERS = ("tensorboard", "wandb")
@@ -89,8 +89,8 @@ class AlgorithmCfg:
     use_mixed_precision: bool = False
     """bf16 autocast for the update's forward pass (rsl-rl 5.5.1); ~2x faster on a CPU with AMX."""
     symmetry: bool = False
-    """rsl-rl's left/right mirror data augmentation (``omninet_rl.modules.symmetry``): every mini-batch also trains on its
-    mirrored copy (twice the samples per simulated step, twice the update cost)."""
+    """rsl-rl's left/right mirror data augmentation (``omninet_rl.modules.symmetry``): every mini-batch also trains on
+    its mirrored copy (twice the samples per simulated step, twice the update cost)."""
     rollout_mixed_precision: bool = False
     """bf16 autocast for the rollout's policy and value inference too (actions, values and log-probs stored in
     fp32); the update then compares log-probs computed at the same precision."""
@@ -139,8 +139,8 @@ class TrainCfg:
     torch_threads: int | None = None
     """``torch.set_num_threads`` for the learner; None keeps torch's default (one per core)."""
     recipe: str | None = None
-    """The training recipe (``omninet_gym.tasks.<task>.config.<robot>``) this run follows, by name; None: the preset alone (the trot task,
-    or ``--recipe none``). With a recipe ``max_iterations`` is the recipe's total."""
+    """The training recipe (``omninet_gym.tasks.<task>.config.<robot>``) this run follows, by name; None: the preset
+    alone (the trot task, or ``--recipe none``). With a recipe ``max_iterations`` is the recipe's total."""
     env_overrides: dict[str, str] = field(default_factory=dict)
     """Env options this preset trains with (``rewards``, ``terminations``, ``estimator_xy``, ``commands``,
     ``motor``: the ``gym.make`` keywords); a command-line flag wins over them."""
@@ -171,7 +171,8 @@ class TrainCfg:
                 raise ValueError(f"unknown {name} {getattr(self, name)!r}; valid: {list(valid)}")
         need = PRESET_TASKS.get(self.preset, self.task)
         if self.task != need:
-            raise ValueError(f"preset {self.preset!r} trains the {need} task, got task {self.task!r} (use --task {need})")
+            raise ValueError(f"preset {self.preset!r} trains the {need} task, got task {self.task!r} "
+                             f"(use --task {need})")
         if self.obs_variant not in OBS_VARIANTS:
             raise ValueError(f"unknown obs_variant {self.obs_variant!r}; valid: {list(OBS_VARIANTS)}")
         for name in ("num_envs", "num_steps_per_env", "save_interval"):

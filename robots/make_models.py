@@ -42,7 +42,8 @@ def _mirror_pos(p: tuple[float, float, float], leg: str) -> tuple[float, float, 
 
 
 MOTOR_VOLTAGE = 24.0
-"""Supply voltage [V] of the ``<dcmotor>`` actuators; any value gives the same line (constant and resistance follow from it)."""
+"""Supply voltage [V] of the ``<dcmotor>`` actuators; any value gives the same line (constant and resistance follow from
+it)."""
 
 
 def actuator_xml(t: RobotTables, spec: RobotSpec, motor: str, leg: str, j: int) -> str:
@@ -86,7 +87,8 @@ def robot_xml(t: RobotTables, spec: RobotSpec, motor: str) -> str:
     w(f'{ind*3}<joint type="hinge" damping="0" armature="0" frictionloss="0"/>')
     w(f'{ind*3}<position kp="{_f(spec.kp)}" kv="{_f(spec.kd)}"/>')
     w(f'{ind*3}<default class="collision">')
-    w(f'{ind*4}<geom contype="1" conaffinity="0" condim="3" priority="1" friction="1 0.005 0.0001" group="3" rgba="0.75 0.75 0.78 1"/>')
+    w(f'{ind*4}<geom contype="1" conaffinity="0" condim="3" priority="1" friction="1 0.005 0.0001" group="3" '
+      'rgba="0.75 0.75 0.78 1"/>')
     w(f'{ind*4}<default class="foot">')
     w(f'{ind*5}<geom solref="0.01 1" solimp="0.9 0.95 0.001" rgba="0.15 0.15 0.15 1"/>')
     w(f"{ind*4}</default>")
@@ -104,16 +106,19 @@ def robot_xml(t: RobotTables, spec: RobotSpec, motor: str) -> str:
         front = leg[0] == "F"
         thigh_range = t.front_thigh_range if front else t.rear_thigh_range
         w(f'{ind*3}<body name="{leg}_hip" pos="{" ".join(_f(v) for v in _mirror_pos(t.hip_pos, leg))}">')
-        w(f'{ind*4}<joint name="{leg}_hip_joint" axis="1 0 0" range="{_f(t.hip_range[0])} {_f(t.hip_range[1])}"{arm[0]}/>')
+        w(f'{ind*4}<joint name="{leg}_hip_joint" axis="1 0 0" '
+          f'range="{_f(t.hip_range[0])} {_f(t.hip_range[1])}"{arm[0]}/>')
         w(f"{ind*4}{t.hip.mirrored(t.hip_mirror[leg]).xml()}")
         hg = t.hip_geom if leg[1] == "L" else t.hip_geom.mirrored_y()
         w(f"{ind*4}{dataclasses.replace(hg, name=f'{leg}_hip').xml()}")
         w(f'{ind*4}<body name="{leg}_thigh" pos="{" ".join(_f(v) for v in _mirror_pos(t.thigh_pos, "F" + leg[1]))}">')
-        w(f'{ind*5}<joint name="{leg}_thigh_joint" axis="0 1 0" range="{_f(thigh_range[0])} {_f(thigh_range[1])}"{arm[1]}/>')
+        w(f'{ind*5}<joint name="{leg}_thigh_joint" axis="0 1 0" '
+          f'range="{_f(thigh_range[0])} {_f(thigh_range[1])}"{arm[1]}/>')
         w(f"{ind*5}{t.thigh.mirrored(t.thigh_mirror[leg]).xml()}")
         w(f"{ind*5}{dataclasses.replace(t.thigh_geom, name=f'{leg}_thigh').xml()}")
         w(f'{ind*5}<body name="{leg}_calf" pos="{" ".join(_f(v) for v in t.calf_pos)}">')
-        w(f'{ind*6}<joint name="{leg}_calf_joint" axis="0 1 0" range="{_f(t.calf_range[0])} {_f(t.calf_range[1])}"{arm[2]}/>')
+        w(f'{ind*6}<joint name="{leg}_calf_joint" axis="0 1 0" '
+          f'range="{_f(t.calf_range[0])} {_f(t.calf_range[1])}"{arm[2]}/>')
         w(f"{ind*6}{t.calf.mirrored(t.calf_mirror[leg]).xml()}")
         for i, g in enumerate(t.calf_geoms.get(leg, t.calf_geoms["other"])):
             w(f"{ind*6}{dataclasses.replace(g, name=f'{leg}_calf{i}').xml()}")
@@ -147,12 +152,14 @@ def sensors_xml() -> str:
     and the robot file compiles alone). Each gives (number of contacts, net force xyz) of that body pair."""
     lines = ["  <sensor>"]
     for leg in LEGS:
-        lines.append(f'    <contact name="{leg}_foot_contact" body1="{leg}_foot" geom2="floor" data="found force" reduce="netforce"/>')
+        lines.append(f'    <contact name="{leg}_foot_contact" body1="{leg}_foot" geom2="floor" data="found force" '
+                     'reduce="netforce"/>')
     lines.append('    <contact name="trunk_contact" body1="base" geom2="floor" data="found force" reduce="netforce"/>')
     for part in ("hip", "thigh", "calf"):
         for leg in LEGS:
             lines.append(
-                f'    <contact name="{leg}_{part}_contact" body1="{leg}_{part}" geom2="floor" data="found force" reduce="netforce"/>'
+                f'    <contact name="{leg}_{part}_contact" body1="{leg}_{part}" geom2="floor" data="found force" '
+                'reduce="netforce"/>'
             )
     lines.append("  </sensor>")
     return "\n".join(lines) + "\n"
@@ -178,21 +185,24 @@ def height_pole() -> str:
 
 def scene_xml(t: RobotTables, spec: RobotSpec, rough: bool, motor: str) -> str:
     """A scene: the robot, the options, light and the terrain geom "floor" (plane or height field)."""
-    grid = ('    <texture name="grid" type="2d" builtin="checker" rgb1="0.5 0.55 0.6" rgb2="0.44 0.48 0.53" width="200" '
-            'height="200" mark="edge" markrgb="0.85 0.85 0.85"/>\n'
+    grid = ('    <texture name="grid" type="2d" builtin="checker" rgb1="0.5 0.55 0.6" rgb2="0.44 0.48 0.53" '
+            'width="200" height="200" mark="edge" markrgb="0.85 0.85 0.85"/>\n'
             '    <material name="grid" texture="grid" texrepeat="4 4" texuniform="true"/>\n')
     if rough:
         asset = (
             "  <asset>\n"
-            "    <!-- 24 m x 24 m at 0.1 m resolution; heights are written by omninet_gym.sim.terrain at load time -->\n"
+            "    <!-- 24 m x 24 m at 0.1 m resolution; "
+            "heights are written by omninet_gym.sim.terrain at load time -->\n"
             '    <hfield name="terrain" nrow="241" ncol="241" size="12 12 0.2 0.1"/>\n'
             f"{grid}"
             "  </asset>\n"
         )
-        floor = '<geom name="floor" type="hfield" hfield="terrain" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" material="grid"/>'
+        floor = ('<geom name="floor" type="hfield" hfield="terrain" contype="1" conaffinity="1" condim="3" '
+                 'friction="1 0.005 0.0001" material="grid"/>')
     else:
         asset = f"  <asset>\n{grid}  </asset>\n"
-        floor = '<geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" condim="3" friction="1 0.005 0.0001" material="grid"/>'
+        floor = ('<geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" condim="3" '
+                 'friction="1 0.005 0.0001" material="grid"/>')
     kind = "rough height-field" if rough else "flat"
     return (
         f'<mujoco model="{t.name}_{"rough" if rough else "flat"}">\n'

@@ -6,7 +6,8 @@ written in that order (``robots/make_models.py``); ``omninet_gym.sim`` checks it
 
 Numbers that are physical facts of the model (masses, joint ranges, torque limits) live in the MJCF and
 are read from the compiled model; this spec only holds what the controller layer chooses on top of it (gains,
-poses, the motor models) and deployment facts. How a robot is trained is its recipe (``omninet_gym.tasks.<task>.config.<robot>``).
+poses, the motor models) and deployment facts. How a robot is trained is its recipe
+(``omninet_gym.tasks.<task>.config.<robot>``).
 """
 
 from __future__ import annotations
@@ -105,7 +106,8 @@ class RobotSpec:
             raise ValueError(f"RobotSpec {self.name}: default_motor {self.default_motor!r} not in motors {self.motors}")
 
     def motor(self, motor: str | None = None) -> str:
-        """``motor`` checked against this robot's models (None: its default), else a ValueError naming the valid ones."""
+        """``motor`` checked against this robot's models (None: its default), else a ValueError naming the valid
+        ones."""
         if motor is None:
             return self.default_motor
         check_motor(motor)

@@ -320,7 +320,8 @@ class IKTargetsCfg:
     """Body-frame foot positions whose IK gives the paper's aerial / pre-landing / landing joint targets.
 
     Each is (left-front, left-rear) foot (x, y, z) [m]; right legs mirror y. The defaults are Go2's
-    (``docs/notes/sources.md`` §S5, §S11 #4); :meth:`for_robot` gives any robot's from its spec (``robots/<robot>/robot.py``).
+    (``docs/notes/sources.md`` §S5, §S11 #4); :meth:`for_robot` gives any robot's from its spec
+    (``robots/<robot>/robot.py``).
     """
 
     aerial: FeetXYZ = GO2.aerial_feet
@@ -328,7 +329,8 @@ class IKTargetsCfg:
     pre_landing: FeetXYZ = GO2.pre_landing_feet
     """Extended stance feet before touch-down: docs/notes/sources.md §S5 row D (authors' ``rel_foot_pos``)."""
     landing: FeetXYZ | None = None
-    """None: use the default pose q^ (docs/notes/sources.md §S11 #4), which is what the authors' stance terms pull to."""
+    """None: use the default pose q^ (docs/notes/sources.md §S11 #4), which is what the authors' stance terms pull
+    to."""
     hip_override: float | None = GO2.ik_hip_angle
     """Constant hip angle (left +, right -) replacing the IK hip, as the authors did (docs/notes/sources.md §S5)."""
 
@@ -364,7 +366,8 @@ def ik_pose_targets(
 
 
 def phase_pose_targets(spec: RobotSpec, cfg: IKTargetsCfg) -> dict[str, tuple[float, ...]]:
-    """Joint targets for ``"aerial"``, ``"pre_landing"`` and ``"landing"`` (default pose when ``cfg.landing`` is None)."""
+    """Joint targets for ``"aerial"``, ``"pre_landing"`` and ``"landing"`` (default pose when ``cfg.landing`` is
+    None)."""
     out = {
         "aerial": ik_pose_targets(spec, *cfg.aerial, hip_override=cfg.hip_override),
         "pre_landing": ik_pose_targets(spec, *cfg.pre_landing, hip_override=cfg.hip_override),

@@ -133,7 +133,8 @@ class HeightScan:
         return self.points_b.shape[0]
 
     def __call__(self, s: RobotState, terrain: TerrainHeights) -> torch.Tensor:
-        """(N, 187): clip(z_base - offset - h(p), -clip, clip) * scale, the authors' encoding (docs/notes/sources.md §S2)."""
+        """(N, 187): clip(z_base - offset - h(p), -clip, clip) * scale, the authors' encoding
+        (docs/notes/sources.md §S2)."""
         n = s.base_pos.shape[0]
         if terrain.flat:
             h = torch.zeros(n, self.num_points, device=s.base_pos.device)
@@ -145,7 +146,8 @@ class HeightScan:
         return rel.clamp(-self.cfg.scan_clip, self.cfg.scan_clip) * self.cfg.scan_scale
 
 
-def estimator_target_of(mode: str, s: RobotState, spawn_xy: torch.Tensor, window_start_xy: torch.Tensor) -> torch.Tensor:
+def estimator_target_of(mode: str, s: RobotState, spawn_xy: torch.Tensor,
+                        window_start_xy: torch.Tensor) -> torch.Tensor:
     """:func:`estimator_target` in the frame ``ObservationsCfg.estimator_xy`` names: ``spawn`` (x, y from the spawn
     point) or ``window`` (from the position at the start of the history window, heading frame). Shape (N, 10)."""
     if mode == "spawn":

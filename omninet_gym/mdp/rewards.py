@@ -22,7 +22,8 @@ if TYPE_CHECKING:
 
 
 # -- task ---------------------------------------------------------------------------------------------
-def height_tracking(env: OmniJumpEnv, coef: float = 20.0, signal: str = "apex", flight_only: bool = False) -> torch.Tensor:
+def height_tracking(env: OmniJumpEnv, coef: float = 20.0, signal: str = "apex",
+                    flight_only: bool = False) -> torch.Tensor:
     """e^{-coef (z* - z)^2} for jump commands; z = the current flight's apex (``signal="apex"``, authors' code) or
     the instantaneous base height (``"instant"``, the paper's literal formula); ``flight_only`` pays only while
     airborne, so standing earns nothing from it."""

@@ -52,7 +52,8 @@ class MotorLimits:
 
     @property
     def knee_speed(self) -> np.ndarray:
-        """(12,) speed X1 [rad/s] up to which the full peak torque is available (0 for ``dcmotor``, inf for ``ideal``)."""
+        """(12,) speed X1 [rad/s] up to which the full peak torque is available (0 for ``dcmotor``, inf for
+        ``ideal``)."""
         with np.errstate(invalid="ignore"):
             x1 = self.no_load_speed * (1.0 - self.peak_torque / self.stall_torque)
         return np.where(np.isfinite(self.no_load_speed), np.maximum(x1, 0.0), np.inf)

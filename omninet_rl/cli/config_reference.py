@@ -6,8 +6,8 @@ Usage::
     python -m omninet_rl.cli.config_reference --write   # (re)write docs/configuration.md
     python -m omninet_rl.cli.config_reference --check   # exit 1 if docs/configuration.md is stale (CI)
 
-The tables come from the config dataclasses themselves (:mod:`omninet_rl.overrides.fielddocs`): one per config class, the
-env as declared for ``OmniJump-Go2-v0`` (plus the rewards of ``OmniTrot-Go2-v0``), the training config as
+The tables come from the config dataclasses themselves (:mod:`omninet_rl.overrides.fielddocs`): one per config class,
+the env as declared for ``OmniJump-Go2-v0`` (plus the rewards of ``OmniTrot-Go2-v0``), the training config as
 ``TrainCfg()``. The output depends on nothing but the code, so it is byte-for-byte reproducible.
 """
 

@@ -22,7 +22,8 @@ def export_checkpoint(path: str | os.PathLike, out_dir: str | os.PathLike | None
 
 def main(argv: list[str] | None = None) -> int:
     """CLI: ``python -m omninet_rl.cli.export CHECKPOINT [--out DIR]``."""
-    parser = argparse.ArgumentParser(prog="python -m omninet_rl.cli.export", description=(__doc__ or "").split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m omninet_rl.cli.export",
+                                     description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument("checkpoint", help="model_<it>.pt written by train.py")
     parser.add_argument("--out", default=None, help="output folder (default: exported/ beside the checkpoint)")
     args = parser.parse_args(argv)

@@ -60,7 +60,8 @@ from omninet_rl.viz.video import VideoError, VideoRecorder
 
 # -- CLI --------------------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0], epilog="docs/evaluation.md has the details.",
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0],
+                                epilog="docs/evaluation.md has the details.",
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     src = p.add_argument_group("policy")
     src.add_argument("--checkpoint", default=None, metavar="PATH|latest",
@@ -170,7 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.script is not None and any(v is not None for v in flags.values()):
         return fail("pass either fixed command flags (--height/--vx/--vy/--yaw-rate) or --script, not both")
     if args.controller and args.task != "jump":
-        return fail("--controller drives a jump policy (--task jump) and a trot policy (--trot-policy/--trot-checkpoint)")
+        return fail("--controller drives a jump policy (--task jump) and a trot policy "
+                    "(--trot-policy/--trot-checkpoint)")
 
 
 

@@ -80,16 +80,17 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
                    help="tensorboard (default) or wandb (needs `pip install wandb`; project from WANDB_PROJECT, "
                    "default 'omninet')")
     p.add_argument("--preset", choices=PRESETS, default=None,
-                   help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine (docs/notes/design.md), "
-                   "bf16 update; trot: the trot "
+                   help="paper: 4096 envs, 5000 iterations, fp32; cpu: sized for a 2-core machine "
+                   "(docs/notes/design.md), bf16 update; trot: the trot "
                    "partner (--task trot) (default: cpu on a CPU device, paper on CUDA)")
     p.add_argument("--recipe", default=None, metavar="NAME",
-                   help="training recipe (omninet_gym.tasks.<task>.config.<robot>): the stages the run goes through, from nothing to the "
-                        "exported policy. Jump: omni (default; the omnidirectional, height-commanded jump) or paper "
-                        "(Table I, one stage); none: the preset alone. The trot task has no recipe")
+                   help="training recipe (omninet_gym.tasks.<task>.config.<robot>): the stages the run goes through, "
+                        "from nothing to the exported policy. Jump: omni (default; the omnidirectional, "
+                        "height-commanded jump) or paper (Table I, one stage); none: the preset alone. "
+                        "The trot task has no recipe")
     p.add_argument("--rewards", default=None, choices=list(REWARD_PRESETS), metavar="PRESET",
-                   help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks.presets; default: paper for "
-                        "jump, trot for trot; the shipped jump policies use flight_authors)")
+                   help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks.presets; default: "
+                        "paper for jump, trot for trot; the shipped jump policies use flight_authors)")
     p.add_argument("--terrain", choices=["flat", "rough"], default=None,
                    help="ground to train on: flat (default) or rough (height field)")
     p.add_argument("--backend", choices=["cpu", "warp"], default=None,
@@ -111,12 +112,12 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
                    help="with --resume: accept a checkpoint trained under another motor model (fine-tuning it onto "
                         "this one); without it such a resume is refused")
     p.add_argument("--warm-start", choices=["none", "demos"], default="none",
-                   help="demos: clone scripted hops into actor, estimator and critic before PPO (omninet_rl.training.start; "
-                        "ignored with --resume)")
+                   help="demos: clone scripted hops into actor, estimator and critic before PPO "
+                        "(omninet_rl.training.start; ignored with --resume)")
     p.add_argument("--init-policy", default=None, metavar="X.onnx|shipped",
                    help="start from an exported policy's actor and estimator (a critic warm-up first); 'shipped' = the "
-                        "robot's shipped policy of the task (a fine-tune: it replaces a recipe's warm start; ignored with "
-                        "--resume)")
+                        "robot's shipped policy of the task (a fine-tune: it replaces a recipe's warm start; ignored "
+                        "with --resume)")
     p.add_argument("--epochs", type=_positive_int, default=None, metavar="E",
                    help="PPO epochs over each rollout (default: from the preset, 5 as the authors; fewer = faster "
                         "iterations, less reuse per sample: docs/notes/benchmarks.md)")
@@ -126,8 +127,8 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
                    help="target KL of the adaptive learning rate (default: from the preset, 0.01 as the authors; "
                         "larger = larger steps per update)")
     p.add_argument("--symmetry", action="store_true",
-                   help="rsl-rl's left/right mirror data augmentation (omninet_rl.modules.symmetry): every mini-batch also "
-                        "trains on its mirror image")
+                   help="rsl-rl's left/right mirror data augmentation (omninet_rl.modules.symmetry): every mini-batch "
+                        "also trains on its mirror image")
     p.add_argument("--obs-variant", choices=list(OBS_VARIANTS), default="ours",
                    help="actor input, paper Fig. 9: ours [P,H,v,o], no-vel [P,H,o], only-vel [v,o], pure-ppo [o]")
     task, robot = peek_task(argv)

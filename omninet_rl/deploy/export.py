@@ -1,4 +1,5 @@
-"""Deployment export: one ONNX file, one TorchScript module, one JSON, from a live actor (``omninet_rl.cli.export`` exports a checkpoint file).
+"""Deployment export: one ONNX file, one TorchScript module, one JSON, from a live actor (``omninet_rl.cli.export``
+exports a checkpoint file).
 
 Both models take ``(policy [B,46], history [B,920])`` and return ``(actions [B,12], estimates [B,10])``,
 deterministic (the Gaussian mean), batch size dynamic. The ONNX file is self-contained (no external data),

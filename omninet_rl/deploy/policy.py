@@ -90,7 +90,8 @@ class OnnxAgent:
         self.name = name or self.path.stem
 
     def __call__(self, policy: np.ndarray, history: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        feeds = {"policy": np.ascontiguousarray(policy, np.float32), "history": np.ascontiguousarray(history, np.float32)}
+        feeds = {"policy": np.ascontiguousarray(policy, np.float32),
+                 "history": np.ascontiguousarray(history, np.float32)}
         actions, estimates = self.session.run(["actions", "estimates"], feeds)
         return np.asarray(actions), np.asarray(estimates)
 
@@ -108,7 +109,8 @@ class TorchAgent:
     def __call__(self, policy: np.ndarray, history: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
         with torch.inference_mode():
-            a, e = self.module(torch.as_tensor(policy, dtype=torch.float32), torch.as_tensor(history, dtype=torch.float32))
+            a, e = self.module(torch.as_tensor(policy, dtype=torch.float32),
+                               torch.as_tensor(history, dtype=torch.float32))
         return a.numpy(), e.numpy()
 
 

@@ -28,7 +28,8 @@ def segment_table(jumps: list[dict[str, Any]], labels: list[Any]) -> list[dict[s
         r["jumps"] += 1
         r["successful"] += int(j["success"])
         r["apex"].append(j["apex_height"])
-        for key, name in (("fwd", "cycle_forward_distance"), ("lat", "cycle_lateral_distance"), ("yaw", "cycle_yaw_deg")):
+        for key, name in (("fwd", "cycle_forward_distance"), ("lat", "cycle_lateral_distance"),
+                          ("yaw", "cycle_yaw_deg")):
             if math.isfinite(j[name]):
                 r[key].append(j[name])
     out = []

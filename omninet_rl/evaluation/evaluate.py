@@ -10,8 +10,8 @@ for ``duration_s``; every jump (flight) it completes in that time is measured. T
 parameters), far from the training seeds (train.py uses seed 1 + rank). Per trial, each metric is the mean over its
 jumps; the summary is the mean and sample std over trials (the paper's "mean (std)" of 5 experiments).
 
-Metric definitions: :mod:`omninet_rl.evaluation.metrics`; the recorded arrays: :mod:`omninet_rl.evaluation.trace`; the markdown
-report: :mod:`omninet_rl.evaluation.report`.
+Metric definitions: :mod:`omninet_rl.evaluation.metrics`; the recorded arrays: :mod:`omninet_rl.evaluation.trace`; the
+markdown report: :mod:`omninet_rl.evaluation.report`.
 """
 
 from __future__ import annotations

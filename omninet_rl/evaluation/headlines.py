@@ -113,7 +113,8 @@ def write(pages: Iterable[Path] = PAGES) -> None:
     """Rewrite every headline block of ``pages`` from the JSON files."""
     for page in pages:
         text = page.read_text(encoding="utf-8")
-        new = _BLOCK.sub(lambda m: m.group("open") + render(m.group("name"), m.group("indent")) + m.group("close"), text)
+        new = _BLOCK.sub(lambda m: m.group("open") + render(m.group("name"), m.group("indent")) + m.group("close"),
+                         text)
         if new != text:
             page.write_text(new, encoding="utf-8")
 

@@ -41,7 +41,8 @@ def markdown_report(report: dict[str, Any]) -> str:
         f"of standing; env seeds {m['env_seeds']} (training seed: {m['training_seed']}; {m['training_seeds_note']}); "
         f"randomisation {'on' if m['eval']['randomize'] else 'off'}, terrain {m['eval']['terrain']}, "
         f"controller {'on' if m['eval']['controller'] else 'off'}. Values are mean (sample std) over trials; "
-        "a trial's value is the mean over its jumps. Definitions: omninet_rl/evaluation/metrics.py (docs/notes/sources.md §S8).",
+        "a trial's value is the mean over its jumps. Definitions: omninet_rl/evaluation/metrics.py "
+        "(docs/notes/sources.md §S8).",
         "",
         "## Jumping performance (paper Table IV layout)",
         "",

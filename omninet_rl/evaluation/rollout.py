@@ -1,9 +1,9 @@
 """The one rollout loop that ``play.py`` and the evaluation both run: commands -> control loop -> env step, recorded.
 
 ``command_at(k)`` gives the user command (N, 4) of step k; the control loop (``DirectLoop`` or the switching
-``ControlLoop``) turns it into actions; every step is recorded into a :class:`~omninet_rl.evaluation.trace.Trace` right before
-``env.step``. Evaluation stops watching a robot when its episode ends (``keep_going=False``); play starts it again
-(the env resets it, the loop forgets its state) and keeps going.
+``ControlLoop``) turns it into actions; every step is recorded into a :class:`~omninet_rl.evaluation.trace.Trace` right
+before ``env.step``. Evaluation stops watching a robot when its episode ends (``keep_going=False``); play starts it
+again (the env resets it, the loop forgets its state) and keeps going.
 """
 
 from __future__ import annotations

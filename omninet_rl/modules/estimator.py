@@ -63,7 +63,8 @@ def _activation(name: str) -> nn.Module:
 
 
 class HeightEstimator(nn.Sequential):
-    """MLP history(920) -> [258, 128] (ReLU) -> 10, with a linear head (docs/notes/sources.md §S11 #9: no Tanh bound)."""
+    """MLP history(920) -> [258, 128] (ReLU) -> 10, with a linear head (docs/notes/sources.md §S11 #9: no Tanh
+    bound)."""
 
     def __init__(
         self,

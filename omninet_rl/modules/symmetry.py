@@ -28,7 +28,8 @@ def _joint_perm_and_sign() -> tuple[list[int], list[float]]:
     return perm, sign
 
 
-def _layout_map(layout: tuple[tuple, ...], per_name: dict[str, tuple[list[int], list[float]]]) -> tuple[list[int], list[float]]:
+def _layout_map(layout: tuple[tuple, ...],
+                per_name: dict[str, tuple[list[int], list[float]]]) -> tuple[list[int], list[float]]:
     """Source column and sign of every column of a mirrored vector in ``layout``."""
     perm: list[int] = []
     sign: list[float] = []

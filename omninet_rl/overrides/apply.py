@@ -178,7 +178,8 @@ def _unknown(path: str, paths: list[str]) -> ValueError:
     if not close:  # match on the last component: "heigth" -> commands.height
         tail = path.rsplit(".", 1)[-1]
         close = [p for p in paths if difflib.get_close_matches(tail, [p.rsplit(".", 1)[-1]], cutoff=0.75)][:5]
-    hint = f"; did you mean {', '.join(close)}?" if close else f"; valid fields start with {sorted({p.split('.')[0] for p in paths})}"
+    hint = (f"; did you mean {', '.join(close)}?" if close
+            else f"; valid fields start with {sorted({p.split('.')[0] for p in paths})}")
     return ValueError(f"unknown config field {path!r}{hint}")
 
 

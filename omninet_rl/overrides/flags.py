@@ -1,7 +1,7 @@
 """Command-line flags generated from the config dataclasses: ``--env.<path>`` and ``--train.<path>``.
 
-Every leaf of a config tree (:func:`omninet_rl.overrides.fielddocs.leaf_fields`) gets a flag named by its dotted path, e.g.
-``--env.commands.height 0.4 0.6``, ``--env.terrain.type rough``, ``--env.rewards.successful_jump.weight=30`` or
+Every leaf of a config tree (:func:`omninet_rl.overrides.fielddocs.leaf_fields`) gets a flag named by its dotted path,
+e.g. ``--env.commands.height 0.4 0.6``, ``--env.terrain.type rough``, ``--env.rewards.successful_jump.weight=30`` or
 ``--train.algorithm.entropy_coef 0.002``. The flags stay out of plain ``--help`` (one line per config says they
 exist); ``--help-config`` prints them all, grouped by config class, with their docstrings and defaults. Given flags
 come back from :func:`config_overrides` as a ``{dotted.path: value}`` dict, which :func:`apply_overrides` applies to a
@@ -112,7 +112,8 @@ def add_config_args(parser: argparse.ArgumentParser, prefix: str, root: type | o
     leaves = tuple(leaf_fields(root))
     cls = root if isinstance(root, type) else type(root)
     group = parser.add_argument_group(
-        title, f"--{prefix}.<path> VALUE sets any of the {len(leaves)} fields of {cls.__name__}; {HELP_CONFIG} lists them.")
+        title, f"--{prefix}.<path> VALUE sets any of the {len(leaves)} fields of {cls.__name__}; "
+               f"{HELP_CONFIG} lists them.")
     for leaf in leaves:
         _add_leaf(group, prefix, leaf, visible=False)
     _SECTIONS.setdefault(parser, []).append(_Section(prefix, title, leaves))

@@ -129,7 +129,8 @@ class EstimatorPPO(PPO):
             distribution_params = tuple(p[:n] for p in self.actor.output_distribution_params)
             entropy = self.actor.output_entropy[:n]
 
-            if adapt_lr and self.desired_kl is not None and self.schedule == "adaptive" and not self.critic_warmup_updates:
+            if (adapt_lr and self.desired_kl is not None and self.schedule == "adaptive"
+                    and not self.critic_warmup_updates):
                 self._adapt_learning_rate(batch.old_distribution_params, distribution_params)
 
             ratio = torch.exp(actions_log_prob - torch.squeeze(batch.old_actions_log_prob))

@@ -141,8 +141,8 @@ def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[E
         t0 = time.time()
         runner.learn(stop - it, init_at_random_ep_len=init_at_random_ep_len)
         runner.current_learning_iteration = stop  # rsl-rl leaves it at the last iteration run
-        segments.append({"stage": stage.name, "first": it, "last": stop - 1, "env_steps": (stop - it) * steps * num_envs,
-                         "wall_s": round(time.time() - t0, 1)})
+        segments.append({"stage": stage.name, "first": it, "last": stop - 1,
+                         "env_steps": (stop - it) * steps * num_envs, "wall_s": round(time.time() - t0, 1)})
         if on_segment is not None:
             on_segment(segments)
     return segments

@@ -273,7 +273,8 @@ def init_from_onnx(runner: Any, path: str | os.PathLike, std: float, learning_ra
     # the actor must now compute what the ONNX file computes
     g = torch.Generator().manual_seed(0)
     obs = torch.randn(8, policy_dim, generator=g) * state["obs_normalizer._std"] + state["obs_normalizer._mean"]
-    hist = torch.randn(8, history_dim, generator=g) * state["history_normalizer._std"] + state["history_normalizer._mean"]
+    hist = (torch.randn(8, history_dim, generator=g) * state["history_normalizer._std"]
+            + state["history_normalizer._mean"])
     sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
     ref = sess.run(None, {"policy": obs.numpy().astype(np.float32), "history": hist.numpy().astype(np.float32)})[0]
     deploy = actor.as_deploy()

@@ -14,9 +14,10 @@ VideoError = RenderError
 
 
 class VideoRecorder:
-    """Offscreen MuJoCo frames of one env (``camera``: see ``omninet_gym.render.CAMERAS``) to ``.mp4`` (imageio + imageio-ffmpeg, the ``video``
-    extra) or ``.gif`` (Pillow). ``MUJOCO_GL`` (``egl`` or ``osmesa``) must be set before mujoco is first imported;
-    ``play.py --video`` does that. Software GL renders about 10 frames/s at 640x480 on two CPU cores."""
+    """Offscreen MuJoCo frames of one env (``camera``: see ``omninet_gym.render.CAMERAS``) to ``.mp4`` (imageio +
+    imageio-ffmpeg, the ``video`` extra) or ``.gif`` (Pillow). ``MUJOCO_GL`` (``egl`` or ``osmesa``) must be set before
+    mujoco is first imported; ``play.py --video`` does that. Software GL renders about 10 frames/s at 640x480 on two CPU
+    cores."""
 
     def __init__(self, env: Any, path: str, width: int = 640, height: int = 480, env_index: int = 0,
                  fps: float | None = None, camera: str = "side"):
