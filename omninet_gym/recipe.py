@@ -152,6 +152,20 @@ class Recipe:
         return cls(**d, stages=tuple(stages))
 
 
+def shares_begun_stages(a: Recipe, b: Recipe, iteration: int) -> bool:
+    """Whether a run of ``a`` trained up to ``iteration`` is also a run of ``b``: the same task, robot and starting
+    options, and the same stages begun by then (start <= ``iteration``; their ``why`` lines aside). Stages after
+    ``iteration`` and the totals may differ, so a recipe extended past a checkpoint continues it as if from nothing.
+    """
+    if (a.task, a.robot, dict(a.env_options)) != (b.task, b.robot, dict(b.env_options)):
+        return False
+
+    def begun(r: Recipe) -> list[Stage]:
+        return [dataclasses.replace(s, why="") for s in r.stages if s.start <= iteration]
+
+    return begun(a) == begun(b)
+
+
 def _plain(x: Any) -> Any:
     if isinstance(x, Mapping):
         return {str(k): _plain(v) for k, v in x.items()}
@@ -247,4 +261,4 @@ def ineffective_deltas(recipe: Recipe, base: EnvCfg) -> list[str]:
 
 
 __all__ = ["ENV_SECTIONS", "CommandRamp", "Recipe", "Stage", "TakeoffAssist", "env_cfg_at", "ineffective_deltas",
-           "reward_function_names"]
+           "reward_function_names", "shares_begun_stages"]

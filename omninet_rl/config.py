@@ -76,6 +76,8 @@ class AlgorithmCfg:
     """Weight of the entropy bonus inside L_policy."""
     learning_rate: float = 1.0e-3
     """Initial Adam learning rate (adapted by the KL schedule)."""
+    estimator_learning_rate: float | None = None
+    """The estimator's own fixed Adam learning rate; None (the paper): it shares the KL-adapted rate."""
     max_grad_norm: float = 1.0
     """Gradient-norm clip, applied to actor+estimator and to the critic separately (rsl-rl 5.5.1)."""
     schedule: str = "adaptive"
@@ -182,6 +184,9 @@ class TrainCfg:
             raise ValueError(f"max_iterations must be >= 0, got {self.max_iterations}")
         if not 0.0 <= self.algorithm.estimator_beta <= 1.0:
             raise ValueError(f"estimator_beta must be in [0, 1], got {self.algorithm.estimator_beta}")
+        lr = self.algorithm.estimator_learning_rate
+        if lr is not None and not 0.0 < lr < 1.0:
+            raise ValueError(f"estimator_learning_rate must be in (0, 1) or None, got {lr}")
         batch = self.num_envs * self.num_steps_per_env
         if batch < self.algorithm.num_mini_batches:
             raise ValueError(f"num_envs*num_steps_per_env = {batch} is smaller than num_mini_batches")

@@ -83,10 +83,13 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     env_kwargs.update(flags)
     fields: dict[str, Any] = {"env_fields": cfg.env_fields} if cfg.env_fields else {}  # --env.<path> VALUE
     try:
-        plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, cfg.recipe, flags, resume,
+        named = args.recipe if args.recipe is not None else (None if resume is not None else cfg.recipe)
+        plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, named, flags, resume,
                                                            cfg.num_steps_per_env)
     except ValueError as e:
         raise SystemExit(f"error: {e}") from None
+    if plan is not None:
+        cfg.recipe = plan.recipe.name  # a resume may continue the checkpoint's recipe
     if plan is None:
         env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
                       **env_kwargs, **fields)
@@ -107,7 +110,8 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
         if resume is not None and hasattr(unwrapped, "set_training_step"):  # schedules continue where they stopped
             unwrapped.set_training_step(runner.current_learning_iteration * cfg.num_steps_per_env)
         if resume is not None and cfg.chain_total and args.max_iterations is None:  # the rest of the chain
-            left = cfg.max_iterations - runner.current_learning_iteration
+            total = plan.recipe.total if plan is not None else cfg.max_iterations
+            left = total - runner.current_learning_iteration
             if left <= 0:
                 print(f"[omninet] {resume} is at iteration {runner.current_learning_iteration - 1}, at or past the "
                       f"end of the {cfg.recipe or cfg.preset} run ({cfg.max_iterations} iterations): nothing left to "

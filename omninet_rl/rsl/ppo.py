@@ -22,6 +22,10 @@ PPO_UPDATE_SHA256 = "70ae0e38b5fc39e2"
 """First 16 hex digits of sha256(inspect.getsource(rsl_rl PPO.update)) in 5.5.1; a test guards it."""
 
 
+ESTIMATOR_GROUP = "estimator"
+"""Name of the optimizer parameter group holding the estimator when it has its own learning rate."""
+
+
 def upstream_update_hash() -> str:
     """Hash of the installed rsl-rl ``PPO.update`` source (see :data:`PPO_UPDATE_SHA256`)."""
     return hashlib.sha256(inspect.getsource(PPO.update).encode()).hexdigest()[:16]
@@ -43,7 +47,8 @@ class EstimatorPPO(PPO):
     actor: EstimatorActorModel
 
     def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
-                 fused_optimizer: bool = False, rollout_mixed_precision: bool = False, **kwargs: Any) -> None:
+                 fused_optimizer: bool = False, rollout_mixed_precision: bool = False,
+                 estimator_learning_rate: float | None = None, **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
         if kwargs.get("rnd_cfg"):
@@ -70,6 +75,11 @@ class EstimatorPPO(PPO):
         self.critic_warmup_updates = 0
         """Updates left that train only the value function (a critic fitted to a policy loaded without one)."""
         self.rollout_mixed_precision = bool(rollout_mixed_precision)
+        self.estimator_learning_rate: float | None = None
+        """The estimator's own fixed learning rate (None: it shares the KL-adapted one)."""
+        self._one_group_order: list[torch.Tensor] = []
+        if estimator_learning_rate is not None:
+            self.set_estimator_learning_rate(estimator_learning_rate)
 
     def act(self, obs: Any) -> torch.Tensor:
         """rsl-rl's ``act``, under bf16 autocast with ``rollout_mixed_precision`` (what it stores is fp32)."""
@@ -98,8 +108,57 @@ class EstimatorPPO(PPO):
     def set_learning_rate(self, lr: float) -> None:
         """Set the learning rate (the adaptive schedule continues from it)."""
         self.learning_rate = lr
+        self._set_shared_lr(lr)
+
+    def _set_shared_lr(self, lr: float) -> None:
         for group in self.optimizer.param_groups:
-            group["lr"] = lr
+            if group.get("name") != ESTIMATOR_GROUP:
+                group["lr"] = lr
+
+    def set_estimator_learning_rate(self, lr: float | None) -> None:
+        """Give the estimator its own fixed Adam learning rate, or (None) the shared KL-adapted one again.
+
+        The estimator's parameters move to a second parameter group (their Adam moments stay); the KL schedule
+        then adapts the policy's and critic's rate only. With the shared rate, a schedule that has settled at
+        ~1e-5 for the policy leaves the estimator too slow to follow flights the policy changes.
+        """
+        if lr is not None and not 0.0 < float(lr) < 1.0:
+            raise ValueError(f"estimator_learning_rate must be in (0, 1) or None, got {lr}")
+        groups = self.optimizer.param_groups
+        split = any(g.get("name") == ESTIMATOR_GROUP for g in groups)
+        if lr is None:
+            if split:  # back to one group, in the original parameter order (the optimizer state's indexing)
+                groups.remove(next(g for g in groups if g.get("name") == ESTIMATOR_GROUP))
+                groups[0]["params"] = list(self._one_group_order)
+            self.estimator_learning_rate = None
+            return
+        if not split:
+            ids = {id(p) for p in self.actor.estimator.parameters()}
+            params = [p for p in groups[0]["params"] if id(p) in ids]
+            if len(groups) != 1 or len(params) != len(ids):
+                raise ValueError("the optimizer's parameter groups do not hold the estimator as expected")
+            self._one_group_order = list(groups[0]["params"])
+            groups[0]["params"] = [p for p in groups[0]["params"] if id(p) not in ids]
+            self.optimizer.add_param_group({"params": params, "lr": float(lr), "name": ESTIMATOR_GROUP})
+        for g in groups:
+            if g.get("name") == ESTIMATOR_GROUP:
+                g["lr"] = float(lr)
+        self.estimator_learning_rate = float(lr)
+
+    def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
+        """rsl-rl's ``load``; an optimizer state saved with the estimator's own group gets that group first."""
+        saved = loaded_dict.get("optimizer_state_dict")
+        if saved is not None and (load_cfg is None or load_cfg.get("optimizer")):
+            est = [g for g in saved["param_groups"] if g.get("name") == ESTIMATOR_GROUP]
+            if est and self.estimator_learning_rate is None:
+                self.set_estimator_learning_rate(float(est[0]["lr"]))
+            elif not est and self.estimator_learning_rate is not None:
+                lr = self.estimator_learning_rate
+                self.set_estimator_learning_rate(None)
+                out = super().load(loaded_dict, load_cfg, strict)
+                self.set_estimator_learning_rate(lr)
+                return out
+        return super().load(loaded_dict, load_cfg, strict)
 
     def get_policy(self) -> EstimatorActorModel:
         """The (uncompiled) actor; ``__init__`` checked it is an :class:`EstimatorActorModel`."""
@@ -179,8 +238,7 @@ class EstimatorPPO(PPO):
                 lr_tensor = torch.tensor(self.learning_rate, device=self.device)
                 torch.distributed.broadcast(lr_tensor, src=0)
                 self.learning_rate = lr_tensor.item()
-            for param_group in self.optimizer.param_groups:
-                param_group["lr"] = self.learning_rate
+            self._set_shared_lr(self.learning_rate)
 
     def update(self) -> dict[str, float]:
         """Epochs x mini-batches of β-weighted PPO steps; returns the mean of every loss term."""

@@ -16,14 +16,15 @@ from typing import Any
 
 from omninet_gym.config import EnvCfg
 from omninet_gym.factory import make_env_cfg
-from omninet_gym.recipe import Recipe, env_cfg_at, ineffective_deltas
-from omninet_gym.registry import get_recipe
+from omninet_gym.recipe import Recipe, env_cfg_at, ineffective_deltas, shares_begun_stages
+from omninet_gym.registry import RECIPES, get_recipe
 from omninet_rl.checkpoints import CHECKPOINT_KEY, read_checkpoint
 from omninet_rl.config import AlgorithmCfg
 from omninet_rl.rsl.vecenv import OmniNetVecEnv
 
-STAGE_ALGORITHM_FIELDS: tuple[str, ...] = ("entropy_coef", "learning_rate", "desired_kl", "clip_param",
-                                           "value_loss_coef", "estimator_beta", "max_grad_norm", "num_learning_epochs")
+STAGE_ALGORITHM_FIELDS: tuple[str, ...] = ("entropy_coef", "learning_rate", "estimator_learning_rate", "desired_kl",
+                                           "clip_param", "value_loss_coef", "estimator_beta", "max_grad_norm",
+                                           "num_learning_epochs")
 """``AlgorithmCfg`` fields a stage may change in a running PPO (the others shape the optimizer or the storage)."""
 
 RECIPE_KEY = "recipe"
@@ -49,6 +50,8 @@ def apply_algorithm(alg: Any, deltas: dict[str, Any], at_stage_start: bool) -> N
         if key == "learning_rate":
             if at_stage_start:
                 alg.set_learning_rate(float(value))
+        elif key == "estimator_learning_rate":
+            alg.set_estimator_learning_rate(None if value is None else float(value))
         elif key == "entropy_coef":
             alg.entropy_coef = float(value)
         else:
@@ -68,26 +71,57 @@ class RecipePlan:
 def plan_recipe(task: str, robot: str, name: str | None, env_options: dict[str, Any],
                 resume: str | os.PathLike | None, steps_per_iteration: int, log: Callable[[str], None] = print
                 ) -> RecipePlan:
-    """The recipe a run follows, checked: on a resume the one stored in the checkpoint (its whole state), else the
-    declared recipe ``name``; ``env_options`` (``gym.make`` keywords, e.g. command-line flags) override the recipe's
+    """The recipe a run follows, checked: the declared recipe ``name`` (None: the task's default); on a resume the
+    checkpoint's (its whole state), or the declared one where the checkpoint's run is also a run of it
+    (``_resumed_recipe``); ``env_options`` (``gym.make`` keywords, e.g. command-line flags) override the recipe's
     starting options. Raises ValueError for a recipe whose deltas name no field or change nothing."""
     recipe = get_recipe(task, robot, name)
     start = 0
     if resume is not None:
         loaded = read_checkpoint(resume)
+        start = int(loaded["iter"]) + 1
         stored = loaded.get(CHECKPOINT_KEY, {}).get(RECIPE_KEY)
         if stored is not None:
-            recipe = Recipe.from_dict(stored)
-            if recipe != get_recipe(task, robot, recipe.name):
-                log(f"[omninet] {resume} carries its own version of recipe {recipe.name!r}, which differs from the "
-                    "declared one: continuing the checkpoint's")
-        start = int(loaded["iter"]) + 1
+            named = None if name is None else recipe
+            recipe = _resumed_recipe(Recipe.from_dict(stored), named, start - 1, str(resume), log)
     base = make_env_cfg(task, robot, **{**recipe.env_options, **env_options})
     check_algorithm_deltas(recipe)
     idle = ineffective_deltas(recipe, base)
     if idle:
         raise ValueError(f"recipe {recipe.name}: stage deltas that change nothing: {'; '.join(idle)}")
     return RecipePlan(recipe, base, env_cfg_at(recipe, base, start, steps_per_iteration))
+
+
+def _resumed_recipe(kept: Recipe, named: Recipe | None, iteration: int, where: str,
+                    log: Callable[[str], None]) -> Recipe:
+    """The recipe a resume after ``iteration`` follows.
+
+    Args:
+        kept: the checkpoint's recipe.
+        named: the recipe the user named (None: the checkpoint's recipe as declared now, where it still is).
+        iteration: the checkpoint's last iteration.
+
+    Returns:
+        The declared recipe where the checkpoint's run is also a run of it (``shares_begun_stages``: only stages not
+        begun yet differ, e.g. stages appended), else the checkpoint's own version.
+
+    Raises:
+        ValueError: ``named`` is another recipe whose stages begun by ``iteration`` differ from the checkpoint's.
+    """
+    declared = named if named is not None else RECIPES.get((kept.task, kept.robot, kept.name), kept)
+    if kept == declared:
+        return kept
+    if shares_begun_stages(kept, declared, iteration):
+        log(f"[omninet] {where} (recipe {kept.name!r}, iteration {iteration}): the declared recipe {declared.name!r} "
+            "has the same stages up to there; continuing under it, as its run from nothing would")
+        return declared
+    if named is not None and named.name != kept.name:
+        raise ValueError(f"--recipe {named.name}: {where} is a run of recipe {kept.name!r}, whose stages up to its "
+                         f"iteration {iteration} differ from {named.name!r}'s; resume it without --recipe, or start "
+                         f"{named.name!r} from nothing")
+    log(f"[omninet] {where} carries its own version of recipe {kept.name!r}, which differs from the declared one in "
+        f"the stages begun by iteration {iteration}: continuing the checkpoint's")
+    return kept
 
 
 def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[EnvCfg, int], Any], end: int,

@@ -8,7 +8,15 @@ import dataclasses
 import pytest
 
 from omninet_gym.factory import make_env_cfg
-from omninet_gym.recipe import CommandRamp, Recipe, Stage, TakeoffAssist, env_cfg_at, ineffective_deltas
+from omninet_gym.recipe import (
+    CommandRamp,
+    Recipe,
+    Stage,
+    TakeoffAssist,
+    env_cfg_at,
+    ineffective_deltas,
+    shares_begun_stages,
+)
 from omninet_gym.registry import RECIPES, get_recipe
 
 
@@ -106,3 +114,20 @@ def test_env_cfg_at_leaves_the_recipe_and_base_alone():
     snapshot = dataclasses.replace(base, reward_weights=dict(base.reward_weights))
     env_cfg_at(r, base, r.total - 1, 24)
     assert base == snapshot
+
+
+def test_a_recipe_extended_past_an_iteration_shares_the_stages_begun_by_then():
+    omni = RECIPES[("jump", "go2", "omni")]
+    last = omni.stages[-1]
+    extra = Stage("later", omni.total, why="x", rewards={"flight_tuck": 30.0})
+    longer = dataclasses.replace(omni, name="longer", total=omni.total + 100, stages=(*omni.stages, extra))
+    assert shares_begun_stages(omni, longer, omni.total - 1)  # the whole of omni, then more
+    assert not shares_begun_stages(omni, longer, omni.total)  # `later` has begun in one of them only
+    reworded = dataclasses.replace(last, why="another line")
+    assert shares_begun_stages(omni, dataclasses.replace(omni, stages=(*omni.stages[:-1], reworded)), last.start)
+    moved = dataclasses.replace(last, start=last.start + 10)
+    moved_recipe = dataclasses.replace(omni, stages=(*omni.stages[:-1], moved))
+    assert shares_begun_stages(omni, moved_recipe, last.start - 1) and not shares_begun_stages(omni, moved_recipe,
+                                                                                                 last.start)
+    other_start = dataclasses.replace(longer, env_options={**omni.env_options, "rewards": "authors"})
+    assert not shares_begun_stages(omni, other_start, 0)

@@ -8,12 +8,13 @@ import dataclasses
 import io
 
 import pytest
+import torch
 
 from omninet_gym.factory import make_env_cfg
 from omninet_gym.recipe import Recipe, Stage
 from omninet_gym.registry import RECIPES
 from omninet_rl.checkpoints import read_checkpoint
-from omninet_rl.training.recipe import RECIPE_KEY, apply_algorithm, check_algorithm_deltas, run_recipe
+from omninet_rl.training.recipe import RECIPE_KEY, apply_algorithm, check_algorithm_deltas, plan_recipe, run_recipe
 from tests.omninet_rl.dummy_env import make_dummy_env
 from tests.omninet_rl.helpers import make_runner, one_thread, small_cfg
 
@@ -81,3 +82,32 @@ def test_algorithm_deltas_are_checked_and_applied():
     assert runner.alg.learning_rate == lr and runner.alg.entropy_coef == 0.002 and runner.alg.desired_kl == 0.02
     apply_algorithm(runner.alg, {"learning_rate": 5e-4}, at_stage_start=True)
     assert runner.alg.learning_rate == 5e-4
+
+
+def _fake_checkpoint(path, recipe: Recipe, iteration: int):
+    torch.save({"iter": iteration, "actor_state_dict": {}, "omninet": {RECIPE_KEY: recipe.to_dict()}}, path)
+    return path
+
+
+def test_a_resume_follows_a_declared_recipe_that_extends_the_checkpoints(tmp_path, monkeypatch):
+    omni = RECIPES[("jump", "go2", "omni")]
+    extra = Stage("later", omni.total, why="x", rewards={"flight_tuck": 30.0})
+    longer = dataclasses.replace(omni, name="longer", total=omni.total + 100, stages=(*omni.stages, extra))
+    monkeypatch.setitem(RECIPES, ("jump", "go2", "longer"), longer)
+    end = _fake_checkpoint(tmp_path / "end.pt", omni, omni.total - 1)
+    said: list[str] = []
+    plan = plan_recipe("jump", "go2", "longer", {}, end, 24, log=said.append)
+    assert plan.recipe == longer and "continuing under it" in said[0]
+    assert plan.first_env_cfg.reward_weights["flight_tuck"] == 30.0
+    assert plan_recipe("jump", "go2", None, {}, end, 24, log=said.append).recipe == omni  # no --recipe: its own
+    # past the point where the two part, naming the other recipe is refused; without a name the checkpoint's goes on
+    moved = dataclasses.replace(longer, stages=(*omni.stages[:-1], dataclasses.replace(omni.stages[-1], start=2900),
+                                                extra))
+    monkeypatch.setitem(RECIPES, ("jump", "go2", "longer"), moved)
+    with pytest.raises(ValueError, match="resume it without --recipe"):
+        plan_recipe("jump", "go2", "longer", {}, end, 24, log=said.append)
+    stored_old = dataclasses.replace(omni, stages=(*omni.stages[:-1], dataclasses.replace(omni.stages[-1],
+                                                                                        rewards={"stand_quiet": -3.0})))
+    old = _fake_checkpoint(tmp_path / "old.pt", stored_old, omni.total - 1)
+    assert plan_recipe("jump", "go2", None, {}, old, 24, log=said.append).recipe == stored_old
+    assert "continuing the checkpoint's" in said[-1]
