@@ -29,7 +29,7 @@ def test_refusals_name_the_problem():
         register_task("OmniJump-Nothing-v0", dict)
     with pytest.raises(ValueError, match="already registered"):
         register_task("OmniJump-Go2-v0", Go2JumpPlayEnvCfg, play=True)
-    with pytest.raises(ValueError, match=r"valid: \['omni', 'paper'\]"):
+    with pytest.raises(ValueError, match=r"valid: \['athletic', 'omni', 'paper'\]"):
         get_recipe("jump", "go2", "backflip")
     with pytest.raises(ValueError, match="has no recipes"):
         get_recipe("trot", "go2")

@@ -59,6 +59,24 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
     )
 
 
+ATHLETIC_COMMAND_RANGES: dict[str, object] = {
+    "commands.lin_vel_x": (-0.3, 3.0),  # a 1.1 m cycle of ~0.55 s needs ~2 m/s; the paper's take-off: 3.08 m/s
+    "commands.yaw_rate": (-6.0, 6.0),  # 180 deg in a ~0.55 s cycle needs ~5.7 rad/s
+}
+"""Command ranges past the paper's jumps (long jumps, half-turn jumps)."""
+
+
+def athletic_stages(far: int) -> tuple[Stage, ...]:
+    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps, a faster estimator."""
+    return (
+        Stage("far", far, env=ATHLETIC_COMMAND_RANGES, takeoff_assist=TakeoffAssist(0.3, 200),
+              algorithm={"estimator_learning_rate": 3e-4},
+              why="v_x to 3 m/s and yaw rates to 6 rad/s (the omni stage's tops gave 0.9 m and 100-120 deg per "
+                  "cycle), landings with the commanded momentum assisted at first; the estimator at its own fixed "
+                  "rate (the shared KL-adapted rate falls to ~2e-5, too slow to follow the changing flights)"),
+    )
+
+
 def paper_recipe(task: str, robot: str, total: int = 5000) -> Recipe:
     """The paper's configuration (Table I rewards, its commands and terminations) as one stage, for reference."""
     return Recipe(name="paper", task=task, robot=robot, total=total,
@@ -66,4 +84,5 @@ def paper_recipe(task: str, robot: str, total: int = 5000) -> Recipe:
                   why="the paper's configuration (on a CPU budget it settles into standing: docs/notes/training.md)")
 
 
-__all__ = ["JUMP_OPTIONS", "OMNI_COMMAND_RANGES", "jump_stages", "paper_recipe"]
+__all__ = ["ATHLETIC_COMMAND_RANGES", "JUMP_OPTIONS", "OMNI_COMMAND_RANGES", "athletic_stages", "jump_stages",
+           "paper_recipe"]

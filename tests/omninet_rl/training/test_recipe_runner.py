@@ -54,6 +54,7 @@ def test_every_declared_recipe_runs_stage_by_stage(key, tmp_path, one_thread):
     ckpt = read_checkpoint(tmp_path / f"model_{recipe.total - 1}.pt")
     assert Recipe.from_dict(ckpt["omninet"][RECIPE_KEY]) == recipe
     assert runner.alg.entropy_coef == recipe.algorithm_at(recipe.total).get("entropy_coef", 0.01)
+    assert runner.alg.estimator_learning_rate == recipe.algorithm_at(recipe.total).get("estimator_learning_rate")
 
 
 def test_a_resume_in_the_middle_continues_the_recipe(tmp_path, one_thread):
