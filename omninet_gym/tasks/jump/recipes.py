@@ -66,14 +66,16 @@ ATHLETIC_COMMAND_RANGES: dict[str, object] = {
 """Command ranges past the paper's jumps (long jumps, half-turn jumps)."""
 
 
-def athletic_stages(far: int) -> tuple[Stage, ...]:
-    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps, a faster estimator."""
+def athletic_stages(far: int, estimator: int) -> tuple[Stage, ...]:
+    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps, then a faster estimator."""
     return (
         Stage("far", far, env=ATHLETIC_COMMAND_RANGES, takeoff_assist=TakeoffAssist(0.3, 200),
-              algorithm={"estimator_learning_rate": 3e-4},
-              why="v_x to 3 m/s and yaw rates to 6 rad/s (the omni stage's tops gave 0.9 m and 100-120 deg per "
-                  "cycle), landings with the commanded momentum assisted at first; the estimator at its own fixed "
-                  "rate (the shared KL-adapted rate falls to ~2e-5, too slow to follow the changing flights)"),
+              why="v_x to 3 m/s and yaw rates to 6 rad/s (at the omni stage's tops the jumps gave 0.9 m and "
+                  "100-120 deg per cycle), landings with the commanded momentum assisted at first"),
+        Stage("fast_estimator", estimator, algorithm={"estimator_learning_rate": 3e-4},
+              why="the estimator at its own fixed learning rate: the shared KL-adapted rate falls to ~2e-5, too "
+                  "slow to follow flights the policy changes (flight RMSE 2.4-3.5 cm), and the policy adapts to it "
+                  "as it trains, unlike a refit with the policy frozen"),
     )
 
 

@@ -33,7 +33,7 @@ GO2_JUMP = Recipe(
 
 GO2_JUMP_ATHLETIC = Recipe(
     name="athletic", task="jump", robot="go2", total=3400, env_options=JUMP_OPTIONS,
-    stages=(*GO2_JUMP.stages, *athletic_stages(far=3000)),
+    stages=(*GO2_JUMP.stages, *athletic_stages(far=3000, estimator=3200)),
     why="the default recipe, then long and half-turn jumps past the paper's")
 """``--recipe athletic``: the default recipe's stages, then the stages past the paper (a run of the default recipe
 continues into them with ``--resume <its checkpoint> --recipe athletic``)."""
