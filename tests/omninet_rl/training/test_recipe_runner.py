@@ -49,7 +49,9 @@ def test_every_declared_recipe_runs_stage_by_stage(key, tmp_path, one_thread):
     runner, segments, built, out = _run(recipe, tmp_path, recipe.total)
     assert [s["stage"] for s in segments] == [s.name for s in recipe.stages]
     assert segments[-1]["last"] == recipe.total - 1 and runner.current_learning_iteration == recipe.total
-    assert [i for i, _ in built] == list(range(len(recipe.stages)))  # one env per stage (each changes the env)
+    changes_env = [k for k, s in enumerate(recipe.stages)
+                   if k == 0 or s.rewards or s.env or s.command_ramp or s.takeoff_assist]
+    assert [i for i, _ in built] == changes_env  # a new env where a stage changes it, none for algorithm deltas
     assert f"stage {len(recipe.stages)}/{len(recipe.stages)}" in out
     ckpt = read_checkpoint(tmp_path / f"model_{recipe.total - 1}.pt")
     assert Recipe.from_dict(ckpt["omninet"][RECIPE_KEY]) == recipe
