@@ -143,9 +143,6 @@ class TrainCfg:
     recipe: str | None = None
     """The training recipe (``omninet_gym.tasks.<task>.config.<robot>``) this run follows, by name; None: the preset
     alone (the trot task, or ``--recipe none``). With a recipe ``max_iterations`` is the recipe's total."""
-    env_overrides: dict[str, str] = field(default_factory=dict)
-    """Env options this preset trains with (``rewards``, ``terminations``, ``estimator_xy``, ``commands``,
-    ``motor``: the ``gym.make`` keywords); a command-line flag wins over them."""
     env_fields: dict[str, Any] = field(default_factory=dict)
     """``EnvCfg`` fields by dotted path (``--env.<path> VALUE``: ``{"commands.height": (0.4, 0.6)}``), set on every
     env the run builds, each recipe stage's included (they win over a stage's deltas)."""

@@ -77,10 +77,8 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
 
     seed_everything(cfg.seed)
     factory = env_factory or make_gym_env
-    env_kwargs = dict(cfg.env_overrides)  # the preset's env options, then the flags given
     flags = {k: getattr(args, k) for k in ("rewards", "backend", "estimator_xy", "terminations", "commands", "motor",
                                            "terrain") if getattr(args, k) is not None}
-    env_kwargs.update(flags)
     fields: dict[str, Any] = {"env_fields": cfg.env_fields} if cfg.env_fields else {}  # --env.<path> VALUE
     try:
         named = args.recipe if args.recipe is not None else (None if resume is not None else cfg.recipe)
@@ -92,7 +90,7 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
         cfg.recipe = plan.recipe.name  # a resume may continue the checkpoint's recipe
     if plan is None:
         env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
-                      **env_kwargs, **fields)
+                      **flags, **fields)
     else:
         env = factory(task=cfg.task, robot=cfg.robot, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
                       cfg=plan.first_env_cfg, **fields)

@@ -13,7 +13,7 @@ from omninet_rl.overrides.apply import apply_overrides
 from omninet_rl.overrides.fielddocs import field_docs, leaf_fields
 from omninet_rl.overrides.flags import add_config_args, config_overrides
 
-UNSETTABLE = {"env.reward_weights", "env.pose_targets", "train.env_overrides", "train.env_fields"}
+UNSETTABLE = {"env.reward_weights", "env.pose_targets", "train.env_fields"}
 """Config fields no flag can set (dicts, and ``Any = None``); a new field of an unsupported type fails the count."""
 
 
