@@ -1,16 +1,19 @@
 """Learning curves of training runs (TensorBoard events) as one PNG, plus the last values as a table.
 
     python bench/learning_curves.py logs/jump-go2/<run> [<run> ...] --out docs/img/curves.png [--md]
-                                    [--x steps|hours] [--chain]
+                                    [--x steps|hours] [--chain] [--csv DIR]
 
 Plots, per run, against env steps (or wall-clock hours since the run's first iteration; with ``--chain`` the runs
 are consecutive parts of one training, a resume each, drawn one after the other as one curve): mean reward, episode length, jump success rate, apex at touch-down,
 aerial time, lin-vel and yaw-rate tracking, the take-off assist (omni stage), estimator loss and action std.
+``--csv DIR`` keeps those series as one small CSV per run; a CSV given in place of a run folder is read back, so a
+long training's curve can be drawn after its run folders are gone (``docs/notes/results/curves/``).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 from pathlib import Path
 
 import matplotlib
@@ -34,8 +37,18 @@ PANELS: tuple[tuple[str, str], ...] = (
 )
 
 
-def load(run: Path) -> dict[str, list[tuple[int, float]]]:
-    """All scalar series of a run folder, by tag."""
+def load(run: Path) -> dict[str, list[tuple[int, float, float]]]:
+    """All scalar series of a run folder (or of a ``--csv`` file written earlier), by tag: (iteration, value,
+    wall time [s])."""
+    if run.suffix == ".csv":
+        series: dict[str, list[tuple[int, float, float]]] = {}
+        with run.open(newline="") as f:
+            for row in csv.DictReader(f):
+                step, wall = int(row.pop("iteration")), float(row.pop("wall_time"))
+                for tag, value in row.items():
+                    if value:
+                        series.setdefault(tag, []).append((step, float(value), wall))
+        return series
     acc = EventAccumulator(str(run), size_guidance={"scalars": 0})
     acc.Reload()
     return {tag: [(e.step, e.value, e.wall_time) for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
@@ -69,6 +82,9 @@ def main() -> None:
     ap.add_argument("--md", action="store_true", help="print the last values as a markdown table")
     ap.add_argument("--x", choices=("steps", "hours"), default="steps", help="x axis: env steps or wall-clock hours")
     ap.add_argument("--chain", action="store_true", help="the runs are consecutive parts (resumes) of one training")
+    ap.add_argument("--csv", type=Path, default=None, metavar="DIR",
+                    help="also write each run's plotted series as a small DIR/<run>.csv (iteration, wall_time, one column per "
+                         "plotted tag), which later calls take in place of the run folder: curves outlive the runs")
     a = ap.parse_args()
     data = {r.name: load(r) for r in a.runs}
     per_it = {r.name: a.steps_per_iteration or _steps_per_iteration(r) for r in a.runs}
@@ -99,6 +115,19 @@ def main() -> None:
     a.out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(a.out, dpi=90)
     print(f"wrote {a.out}")
+    if a.csv is not None:
+        a.csv.mkdir(parents=True, exist_ok=True)
+        for name, series in data.items():
+            path = a.csv / f"{Path(name).stem}.csv"
+            rows: dict[int, dict[str, str]] = {}
+            for tag, _ in PANELS:
+                for step, value, wall in _find(series, tag):
+                    rows.setdefault(step, {"iteration": str(step), "wall_time": f"{wall:.1f}"})[tag] = f"{value:.5g}"
+            with path.open("w", newline="") as f:
+                out = csv.DictWriter(f, fieldnames=["iteration", "wall_time", *(t for t, _ in PANELS)])
+                out.writeheader()
+                out.writerows(rows[k] for k in sorted(rows))
+            print(f"wrote {path}")
     if a.md:
         print("| run | iterations | " + " | ".join(t for _, t in PANELS) + " |")
         print("|---|---|" + "---|" * len(PANELS))
