@@ -7,7 +7,8 @@
 # Writes OUT_DIR/<name>/eval.{json,md} for: omni (bench/eval_commands_omni.json, 10 trials, seeds 10000+),
 # long (eval_commands_long.json, 10 trials), wide (eval_commands_wide.json, 30 trials, seeds 30000+), far
 # (eval_commands_far.json, 10 trials), stand (--script stand, 10 trials, seeds 10000 / 30000 / 50000) and demo
-# (--script paper --controller, 10 trials). All use the authors' terminations (no calf contact) like training.
+# (--script paper --controller, 10 trials; demo30: 30 more from seed 30000) and rough (eval_commands_rough.json on
+# 4 and 8 cm bumps, 10 trials). All use the authors' terminations (no calf contact) like training.
 # Set BATTERY="omni wide" to run a subset. Summaries: python bench/results_table.py OUT_DIR/<name>/eval.json.
 set -euo pipefail
 
@@ -19,7 +20,7 @@ out=$1
 shift
 here=$(cd "$(dirname "$0")" && pwd)
 python=${PYTHON:-python}
-parts=${BATTERY:-"omni long wide far stand demo"}
+parts=${BATTERY:-"omni long wide far stand demo demo30 rough"}
 mkdir -p "$out"
 
 run() {
@@ -43,6 +44,12 @@ for part in $parts; do
                 run "stand-$seed" "$@" --script stand --trials 10 --eval-seed "$seed"
             done ;;
         demo) run demo "$@" --script paper --controller --trials 10 ;;
-        *) echo "[battery] unknown part '$part' (omni long wide far stand demo)" >&2; exit 2 ;;
+        demo30) run demo-30000 "$@" --script paper --controller --trials 30 --eval-seed 30000 ;;
+        rough)
+            for bump in 0.04 0.08; do
+                run "rough-$bump" "$@" --commands "$here/eval_commands_rough.json" --trials 10 --terrain rough \
+                    --roughness "$bump"
+            done ;;
+        *) echo "[battery] unknown part '$part' (omni long wide far stand demo demo30 rough)" >&2; exit 2 ;;
     esac
 done
