@@ -34,6 +34,11 @@ def _mean(c: dict[str, Any], key: str) -> float:
     return float("nan") if value is None else float(value)
 
 
+def _round(x: float, digits: int | None = None) -> float | int | None:
+    """``round`` that leaves a missing value (NaN: a command without jumps) as None."""
+    return None if not math.isfinite(x) else round(x, digits) if digits is not None else round(x)
+
+
 def _pct(c: dict[str, Any]) -> float:
     return 100.0 * c["num_success"] / max(c["num_jumps"], 1)
 
@@ -55,55 +60,55 @@ def summarize(folder: Path) -> dict[str, Any]:
     if omni is not None:
         c = _by_name(omni)
         ups = [c[f"up-{h}"] for h in ("0.45", "0.50", "0.55", "0.60", "0.66")]
-        out["vertical_success_pct"] = [round(_pct(u)) for u in ups]
-        out["first_jump_success_055_060_066"] = [round(_mean(c[f"up-{h}"], "first_jump_success"), 2)
+        out["vertical_success_pct"] = [_round(_pct(u)) for u in ups]
+        out["first_jump_success_055_060_066"] = [_round(_mean(c[f"up-{h}"], "first_jump_success"), 2)
                                                  for h in ("0.55", "0.60", "0.66")]
-        out["forward_per_cycle_m"] = [round(_mean(c[n], "cycle_forward_distance"), 2)
+        out["forward_per_cycle_m"] = [_round(_mean(c[n], "cycle_forward_distance"), 2)
                                       for n in ("forward-1.0", "forward-1.5")]
-        out["forward_15_success"] = round(_mean(c["forward-1.5"], "success_rate"), 2)
-        out["side_05_per_cycle_m"] = [round(_mean(c[n], "cycle_lateral_distance"), 2)
+        out["forward_15_success"] = _round(_mean(c["forward-1.5"], "success_rate"), 2)
+        out["side_05_per_cycle_m"] = [_round(_mean(c[n], "cycle_lateral_distance"), 2)
                                       for n in ("side-left", "side-right")]
-        out["yaw_25_per_cycle_deg"] = [round(_mean(c[n], "cycle_yaw_deg")) for n in ("yaw-left", "yaw-right")]
-        out["tuck_at_066_m"] = round(_mean(c["up-0.66"], "min_feet_height_body"), 3)
+        out["yaw_25_per_cycle_deg"] = [_round(_mean(c[n], "cycle_yaw_deg")) for n in ("yaw-left", "yaw-right")]
+        out["tuck_at_066_m"] = _round(_mean(c["up-0.66"], "min_feet_height_body"), 3)
         rmse = [_mean(x, "estimator_rmse_height_flight") for x in omni["commands"]]
-        out["rmse_flight_cm"] = [round(100 * min(rmse), 1), round(100 * max(rmse), 1)]
+        out["rmse_flight_cm"] = [_round(100 * min(rmse), 1), _round(100 * max(rmse), 1)]
         out["falls_flat"] = _falls(omni)
     long = _load(folder / "long")
     if long is not None:
         c = _by_name(long)
-        out["long_per_cycle_m"] = {n: round(_mean(x, "cycle_forward_distance"), 2) for n, x in c.items()}
-        out["long_success"] = {n: round(_mean(x, "success_rate"), 2) for n, x in c.items()}
-        out["best_cycle_m"] = round(max(_best_cycle(x) for x in c.values()), 2)
+        out["long_per_cycle_m"] = {n: _round(_mean(x, "cycle_forward_distance"), 2) for n, x in c.items()}
+        out["long_success"] = {n: _round(_mean(x, "success_rate"), 2) for n, x in c.items()}
+        out["best_cycle_m"] = _round(max(_best_cycle(x) for x in c.values()), 2)
         out["falls_long"] = _falls(long)
     wide = _load(folder / "wide")
     if wide is not None:
         c = _by_name(wide)
-        out["side_08_per_cycle_m"] = [round(_mean(c[n], "cycle_lateral_distance"), 2)
+        out["side_08_per_cycle_m"] = [_round(_mean(c[n], "cycle_lateral_distance"), 2)
                                       for n in ("side-left-0.8-h0.55", "side-right-0.8-h0.55")]
-        out["yaw_35_per_cycle_deg"] = [round(_mean(c[n], "cycle_yaw_deg"))
+        out["yaw_35_per_cycle_deg"] = [_round(_mean(c[n], "cycle_yaw_deg"))
                                        for n in ("yaw-left-3.5-h0.55", "yaw-right-3.5-h0.55")]
-        out["wide_success"] = {n: round(_mean(x, "success_rate"), 2) for n, x in c.items()}
+        out["wide_success"] = {n: _round(_mean(x, "success_rate"), 2) for n, x in c.items()}
         out["falls_wide"] = _falls(wide)
     far = _load(folder / "far")
     if far is not None:
         c = _by_name(far)
-        out["far_forward_per_cycle_m"] = {n: round(_mean(x, "cycle_forward_distance"), 2)
+        out["far_forward_per_cycle_m"] = {n: _round(_mean(x, "cycle_forward_distance"), 2)
                                           for n, x in c.items() if x["command"].get("vx")}
-        out["far_yaw_per_cycle_deg"] = {n: round(_mean(x, "cycle_yaw_deg"))
+        out["far_yaw_per_cycle_deg"] = {n: _round(_mean(x, "cycle_yaw_deg"))
                                         for n, x in c.items() if x["command"].get("yaw_rate")}
-        out["far_best_cycle_m"] = round(max(_best_cycle(x) for x in c.values() if x["command"].get("vx")), 2)
+        out["far_best_cycle_m"] = _round(max(_best_cycle(x) for x in c.values() if x["command"].get("vx")), 2)
         out["falls_far"] = {n: x["falls"] for n, x in c.items()}
     stands = sorted(folder.glob("stand-*"))
     if stands:
         reports = [r for r in (_load(s) for s in stands) if r is not None]
-        out["stand_std_cm"] = [round(100 * r["segments"][0]["height_std"], 2) for r in reports]
+        out["stand_std_cm"] = [_round(100 * r["segments"][0]["height_std"], 2) for r in reports]
         out["stand_falls"] = [sum(r["segments"][0]["falls"] for r in reports),
                               sum(r["segments"][0]["trials"] for r in reports)]
     demo = _load(folder / "demo")
     if demo is not None:
         out["demo_falls"] = [demo["summary"]["falls"], demo["summary"]["trials"]]
-        out["demo_switch_lag_s"] = [round(demo["summary"]["switch_lag_s_mean"], 3),
-                                    round(demo["summary"]["switch_lag_s_max"], 3)]
+        out["demo_switch_lag_s"] = [_round(demo["summary"]["switch_lag_s_mean"], 3),
+                                    _round(demo["summary"]["switch_lag_s_max"], 3)]
     demo30 = _load(folder / "demo-30000")
     if demo30 is not None:
         out["demo_falls_more"] = [demo30["summary"]["falls"], demo30["summary"]["trials"]]
