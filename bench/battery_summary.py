@@ -1,4 +1,4 @@
-"""The headline numbers of a jump policy from the folders ``bench/eval_battery.sh`` wrote, with the issue targets.
+"""The headline numbers of a jump policy from the folders ``bench/eval_battery.sh`` wrote.
 
     python bench/battery_summary.py eval/battery-go2            # markdown: one line per number
     python bench/battery_summary.py eval/battery-go2 --json     # the same as JSON (keys of jump.headline.json)
@@ -44,9 +44,10 @@ def _pct(c: dict[str, Any]) -> float:
 
 
 def _best_cycle(c: dict[str, Any]) -> float:
+    """The longest single forward cycle of a command's jumps (-inf without any, so it never wins a ``max``)."""
     cycles = [j["cycle_forward_distance"] for t in c["trials"] for j in t["jumps"]
               if j.get("cycle_forward_distance") is not None and math.isfinite(j["cycle_forward_distance"])]
-    return max(cycles, default=float("nan"))
+    return max(cycles, default=float("-inf"))
 
 
 def _falls(report: dict[str, Any]) -> list[int]:
