@@ -41,6 +41,10 @@ class Phase(enum.IntEnum):
     """Touch-down and the ``landing_window_s`` after it."""
 
 
+FROM_STAND_S = 0.4
+"""A flight taken after at least this long [s] on the ground is a jump from a stand (a hop's stance: ~0.1-0.25 s)."""
+
+
 class JumpTracker:
     """Per-env jump state, updated once per policy step."""
 
@@ -70,6 +74,11 @@ class JumpTracker:
         """Seconds since the current flight started (0 on the ground)."""
         self.since_touchdown = torch.full((n,), 1e6, device=device)
         """Seconds since the last touch-down."""
+        self.ground_time = torch.zeros(n, device=device)
+        """Seconds with a foot on the ground without a break (0 in the air and at an episode's start)."""
+        self.stance_time = torch.zeros(n, device=device)
+        """Seconds on the ground before the current/last flight's lift-off: a standing start's flight follows a
+        long stance (``ground_time`` at the lift-off), a hop's a short one."""
         self.phase = torch.zeros(n, dtype=torch.long, device=device)
         self.takeoff_xy = torch.zeros(n, 2, device=device)
         """Base position where the current/last flight started (world)."""
@@ -103,6 +112,8 @@ class JumpTracker:
         self.tuck[env_ids] = NO_TUCK
         self.air_time[env_ids] = 0.0
         self.since_touchdown[env_ids] = 1e6
+        self.ground_time[env_ids] = 0.0
+        self.stance_time[env_ids] = 0.0
         self.phase[env_ids] = Phase.STANCE
         self.jump_displacement[env_ids] = 0.0
         self.num_jumps[env_ids] = 0
@@ -137,6 +148,8 @@ class JumpTracker:
         self.mid_air = ~any_contact
         starting = self.mid_air & self.settled & ~self.in_flight
         self.liftoff = starting
+        self.stance_time = torch.where(starting, self.ground_time, self.stance_time)
+        self.ground_time = torch.where(any_contact, self.ground_time + self.step_dt, 0.0)
         self.takeoff_xy = torch.where(starting[:, None], base_xy, self.takeoff_xy)
         self.in_flight |= self.mid_air & self.settled
         self.touchdown = self.in_flight & any_contact
@@ -175,14 +188,19 @@ class JumpTracker:
 
 def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torch.Tensor) -> dict[str, float]:
     """TensorBoard scalars of the jumps that landed this step (``Jump/success_rate``, ``apex_error``, ``apex``,
-    ``aerial_time``: means over those envs); empty when none landed."""
+    ``aerial_time``: means over those envs; ``from_stand_apex_error`` over the flights taken after at least
+    ``FROM_STAND_S`` on the ground, when one landed); empty when none landed."""
     td = jump.touchdown & is_jump_cmd
     if not td.any():
         return {}
-    return {"Jump/success_rate": float(jump.success[td].float().mean()),
-            "Jump/apex_error": float((jump.apex[td] - height_cmd[td]).abs().mean()),
-            "Jump/apex": float(jump.apex[td].mean()),
-            "Jump/aerial_time": float(jump.air_time[td].mean())}
+    log = {"Jump/success_rate": float(jump.success[td].float().mean()),
+           "Jump/apex_error": float((jump.apex[td] - height_cmd[td]).abs().mean()),
+           "Jump/apex": float(jump.apex[td].mean()),
+           "Jump/aerial_time": float(jump.air_time[td].mean())}
+    from_stand = td & (jump.stance_time >= FROM_STAND_S)
+    if from_stand.any():
+        log["Jump/from_stand_apex_error"] = float((jump.apex[from_stand] - height_cmd[from_stand]).abs().mean())
+    return log
 
 
 def episode_jump_log(jump: JumpTracker, env_ids: torch.Tensor) -> dict[str, float]:

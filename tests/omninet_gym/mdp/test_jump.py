@@ -7,7 +7,7 @@ import torch
 
 from omninet_gym import Phase, make_cfg, make_env
 from omninet_gym.config import JumpCfg
-from omninet_gym.mdp.jump import NO_TUCK, JumpTracker
+from omninet_gym.mdp.jump import NO_TUCK, JumpTracker, touchdown_log
 
 
 def scripted_hop(env, steps: int = 110) -> list[dict]:
@@ -161,6 +161,37 @@ def test_tuck_is_the_flight_highest_mean_foot_height():
     tr.tuck[:] = 0.0
     tr.reset(torch.tensor([0]))
     assert float(tr.tuck[0]) == NO_TUCK
+
+
+def test_stance_time_is_the_ground_time_before_the_lift_off():
+    """``stance_time``: the unbroken time on the ground before a flight, kept through the flight and the next
+    stance; a two-step stance between hops is short, a stand's long; 0 again after a reset."""
+    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
+    on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
+    seq = [on] * 30 + [off] * 5 + [on] * 2 + [off] * 5 + [on]
+    stance = []
+    for f in seq:
+        tr.update(f, torch.tensor([0.4]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
+                  torch.tensor([True]))
+        stance.append(float(tr.stance_time[0]))
+    # the first lift-off is at step 31 (the filter keeps step 30 in contact): 31 steps on the ground
+    assert stance[30] == 0.0 and stance[31] == pytest.approx(31 * 0.02)
+    assert stance[36] == pytest.approx(31 * 0.02)  # kept through the flight and the short stance after it
+    assert stance[38] == pytest.approx(3 * 0.02)  # the hop's stance: 2 steps + the filtered one
+    tr.reset(torch.tensor([0]))
+    assert float(tr.stance_time[0]) == 0.0 and float(tr.ground_time[0]) == 0.0
+
+
+def test_touchdown_log_reports_jumps_from_a_stand_apart():
+    tr = JumpTracker(JumpCfg(), 3, 0.02, 0.34, torch.device("cpu"))
+    tr.touchdown = torch.tensor([True, True, False])
+    tr.apex = torch.tensor([0.50, 0.60, 0.70])
+    tr.stance_time = torch.tensor([0.9, 0.1, 0.9])  # a standing start, a hop, one still in the air
+    log = touchdown_log(tr, torch.tensor([0.55, 0.55, 0.55]), torch.tensor([True, True, True]))
+    assert log["Jump/apex_error"] == pytest.approx(0.05)
+    assert log["Jump/from_stand_apex_error"] == pytest.approx(0.05)
+    tr.stance_time = torch.tensor([0.1, 0.1, 0.9])
+    assert "Jump/from_stand_apex_error" not in touchdown_log(tr, torch.full((3,), 0.55), torch.ones(3, dtype=torch.bool))
 
 
 def test_pose_terms_switch_with_phase(hop):
