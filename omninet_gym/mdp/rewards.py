@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from omninet_gym.config import RewardTerm, reward_terms
-from omninet_gym.mdp.jump import Phase
+from omninet_gym.mdp.jump import FROM_STAND_S, Phase
 from omninet_gym.utils.rotations import quat_rotate_inverse, yaw_quat
 
 if TYPE_CHECKING:
@@ -154,6 +154,16 @@ def flight_tuck(env: OmniJumpEnv, untucked: float = -0.30, tucked: float = -0.15
     lowering jumps does not pay; ``tucked`` is the tuck target of docs/notes/results.md (paper Table IV: -0.05 m)."""
     share = ((env.jump.tuck - untucked) / (tucked - untucked)).clamp(0.0, 1.0)
     return share * env.jump.success
+
+
+def jump_from_stand(env: OmniJumpEnv, min_stance: float = FROM_STAND_S, scale: float = 0.10) -> torch.Tensor:
+    """On the touch-down of a jump command's flight taken after at least ``min_stance`` [s] on the ground:
+    1 - |apex - h*| / ``scale``, clipped to [0, 1] (shaping option, not in Table I). The first jump from a stand,
+    which every user's robot starts with, is rare in training (a hop's stance is ~0.1-0.25 s) and comes short; a
+    success-only bonus is never paid while it misses, this one pays every centimetre towards the command."""
+    j = env.jump
+    landed = j.touchdown & env.commands.is_jump & (j.stance_time >= min_stance)
+    return (1.0 - (j.apex - env.commands.command[:, 3]).abs() / scale).clamp(0.0, 1.0) * landed
 
 
 def fall(env: OmniJumpEnv) -> torch.Tensor:

@@ -53,9 +53,12 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
         Stage("stand_poses", stand_poses, env={"randomization.stand_pose_start_fraction": 0.5},
               why="half of the episodes start at rest in the stand, where every user's robot starts"),
         Stage("stand_starts", stand_starts,
-              env={"commands.stand_start_probability": 0.75, "commands.stand_starts_at_rest_only": True},
-              why="first jumps from a stand (they were 4-7 cm low), drawn only among starts at rest so a stand "
-                  "command after a spawn keeps meaning a stand"),
+              env={"commands.stand_start_probability": 0.75, "commands.stand_starts_at_rest_only": True,
+                   "terminations.episode_length_s": 6.0},
+              rewards={"jump_from_stand": 80.0},
+              why="first jumps from a stand (they were 4-12 cm low: hasty take-offs), drawn only among starts at "
+                  "rest so a stand command after a spawn keeps meaning a stand; a bonus paid by the first jump's "
+                  "apex, and 6 s episodes for 3x the spawns and so the standing starts"),
     )
 
 

@@ -87,6 +87,21 @@ def test_flight_tuck_pays_successful_jumps_by_their_tuck():
     close(R.flight_tuck(env), [0.0, 0.0])
 
 
+def test_jump_from_stand_pays_landings_after_a_long_stance_by_their_apex():
+    env = fake_env()  # env 0: jump command 0.65 m, apex 0.60; env 1: a stand command
+    env.jump.touchdown = torch.tensor([True, True])
+    env.jump.stance_time = torch.tensor([0.8, 0.8])
+    close(R.jump_from_stand(env), [0.5, 0.0])  # 5 cm short of 0.65 m on a 10 cm scale; no jump commanded
+    env.jump.stance_time = torch.tensor([0.2, 0.8])  # a hop's stance
+    close(R.jump_from_stand(env), [0.0, 0.0])
+    env.jump.stance_time = torch.tensor([0.8, 0.8])
+    env.jump.apex = torch.tensor([0.80, 0.30])  # 15 cm over: nothing
+    close(R.jump_from_stand(env), [0.0, 0.0])
+    env.jump.touchdown = torch.tensor([False, False])
+    env.jump.apex = torch.tensor([0.65, 0.30])
+    close(R.jump_from_stand(env), [0.0, 0.0])
+
+
 def test_lin_vel_tracking_in_heading_frame():
     env = fake_env()
     # env 0: yaw 0, v=(1, 0) vs (0.8, 0.1): err 0.04 + 0.01; env 1: yaw 90deg, world v (0, 0.5) = heading (0.5, 0)
