@@ -56,7 +56,7 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
               env={"commands.stand_start_probability": 0.75, "commands.stand_starts_at_rest_only": True,
                    "terminations.episode_length_s": 6.0},
               rewards={"jump_from_stand": 80.0},
-              why="first jumps from a stand (they were 4-12 cm low: hasty take-offs), drawn only among starts at "
+              why="first jumps from a stand (they were 4-12 cm low), drawn only among starts at "
                   "rest so a stand command after a spawn keeps meaning a stand; a bonus paid by the first jump's "
                   "apex, and 6 s episodes for 3x the spawns and so the standing starts"),
     )
