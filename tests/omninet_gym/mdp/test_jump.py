@@ -7,7 +7,7 @@ import torch
 
 from omninet_gym import Phase, make_cfg, make_env
 from omninet_gym.config import JumpCfg
-from omninet_gym.mdp.jump import NO_TUCK, JumpTracker, touchdown_log
+from omninet_gym.mdp.jump import FROM_STAND_S, NO_TUCK, JumpTracker, touchdown_log
 
 
 def scripted_hop(env, steps: int = 110) -> list[dict]:
@@ -39,6 +39,7 @@ def scripted_hop(env, steps: int = 110) -> list[dict]:
                 "height": env.state.base_height.clone(),
                 "terminated": term.clone(),
                 "air_time": j.air_time.clone(),
+                "stance_time": j.stance_time.clone(),
                 "success_reward": env.reward_manager.last_terms["successful_jump"].clone(),
                 "pose_terms": {
                     k: env.reward_manager.last_terms[k].clone()
@@ -87,6 +88,10 @@ def test_phase_sequence(hop):
     assert float(log[t_td]["apex"][0]) == pytest.approx(float(heights[flight[0] : t_td].max()), abs=1e-6)
     assert all(phases[t] == Phase.LANDING for t in range(t_td, t_td + 10))
     assert float(log[t_td]["air_time"][0]) == pytest.approx(len(flight) * env.step_dt)
+    # the hop starts from the stand it held since the spawn: a jump from a stand, stance measured up to lift-off
+    stance = float(log[t_td]["stance_time"][0])
+    assert stance >= FROM_STAND_S and stance == pytest.approx(float(log[flight[0]]["stance_time"][0]))
+    assert stance <= flight[0] * env.step_dt + 1e-6
     assert float(log[t_td + 1]["apex"][0]) == pytest.approx(env.robot.nominal_height)
 
 
