@@ -7,7 +7,8 @@ One ``JumpTracker.update`` per policy step, after physics, in this order (docs/n
 2. ``settled`` latches once all four feet are down after a reset (a spawn drop is not a jump);
 3. ``mid_air``: no foot in filtered contact; ``in_flight`` latches when the robot is mid-air after settling;
 4. ``touchdown`` is the first step with contact after a flight: the apex of that flight is judged there;
-5. success: |apex - h_cmd| < tolerance at touch-down, for jump commands only;
+5. success: |apex - h_cmd| < tolerance at touch-down, for jump commands only; ``jumped``: the flight rose at least
+   ``MIN_RISE`` above its lift-off height (the evaluation's rule for a jump; a lower one is a shuffle of the feet);
 6. on the step after touch-down the apex resets to the nominal standing height and a new jump can start
    (so on the touch-down step itself ``apex`` is still that flight's apex, for rewards and evaluation).
 
@@ -42,7 +43,13 @@ class Phase(enum.IntEnum):
 
 
 FROM_STAND_S = 0.4
-"""A flight taken after at least this long [s] on the ground is a jump from a stand (a hop's stance: ~0.1-0.25 s)."""
+"""A jump taken at least this long [s] after the last one landed is a jump from a stand (a hop's stance:
+~0.1-0.25 s)."""
+
+MIN_RISE = 0.02
+"""A flight is a jump when its apex is at least this far [m] above its lift-off height (the evaluation's rule,
+``omninet_rl.evaluation.metrics.find_jumps``): a stand's feet often leave the ground together for a step or two
+while the base does not rise."""
 
 
 class JumpTracker:
@@ -68,17 +75,22 @@ class JumpTracker:
         """True on the first airborne step of a flight."""
         self.success = z()
         """True on a touch-down step whose apex is within tolerance of the command."""
+        self.jumped = z()
+        """True on a touch-down step whose flight rose at least ``MIN_RISE`` above its lift-off height."""
+        self.liftoff_height = torch.full((n,), nominal_height, device=device)
+        """Base height on the last step with a foot on the ground (in a flight: where it lifted off)."""
         self.apex = torch.full((n,), nominal_height, device=device)
         """Highest base height of the current flight (nominal height on the ground)."""
         self.air_time = torch.zeros(n, device=device)
         """Seconds since the current flight started (0 on the ground)."""
         self.since_touchdown = torch.full((n,), 1e6, device=device)
         """Seconds since the last touch-down."""
-        self.ground_time = torch.zeros(n, device=device)
-        """Seconds with a foot on the ground without a break (0 in the air and at an episode's start)."""
+        self.since_landing = torch.zeros(n, device=device)
+        """Seconds since the last jump (``jumped``) touched down, or since the episode's start; flights that do not
+        rise (shuffles) do not restart it."""
         self.stance_time = torch.zeros(n, device=device)
-        """Seconds on the ground before the current/last flight's lift-off: a standing start's flight follows a
-        long stance (``ground_time`` at the lift-off), a hop's a short one."""
+        """``since_landing`` at the current/last flight's lift-off: a jump from a stand follows a long stance, a
+        hop a short one."""
         self.phase = torch.zeros(n, dtype=torch.long, device=device)
         self.takeoff_xy = torch.zeros(n, 2, device=device)
         """Base position where the current/last flight started (world)."""
@@ -106,13 +118,15 @@ class JumpTracker:
             self.mid_air,
             self.touchdown,
             self.success,
+            self.jumped,
         ):
             t[env_ids] = False
         self.apex[env_ids] = self.nominal_height
         self.tuck[env_ids] = NO_TUCK
         self.air_time[env_ids] = 0.0
         self.since_touchdown[env_ids] = 1e6
-        self.ground_time[env_ids] = 0.0
+        self.liftoff_height[env_ids] = self.nominal_height
+        self.since_landing[env_ids] = 0.0
         self.stance_time[env_ids] = 0.0
         self.phase[env_ids] = Phase.STANCE
         self.jump_displacement[env_ids] = 0.0
@@ -148,8 +162,7 @@ class JumpTracker:
         self.mid_air = ~any_contact
         starting = self.mid_air & self.settled & ~self.in_flight
         self.liftoff = starting
-        self.stance_time = torch.where(starting, self.ground_time, self.stance_time)
-        self.ground_time = torch.where(any_contact, self.ground_time + self.step_dt, 0.0)
+        self.stance_time = torch.where(starting, self.since_landing, self.stance_time)
         self.takeoff_xy = torch.where(starting[:, None], base_xy, self.takeoff_xy)
         self.in_flight |= self.mid_air & self.settled
         self.touchdown = self.in_flight & any_contact
@@ -159,6 +172,9 @@ class JumpTracker:
             self.tuck = torch.where(flying, torch.maximum(self.tuck, feet_z_body), self.tuck)
         self.air_time = torch.where(flying, self.air_time + self.step_dt, self.air_time)
         td = self.touchdown
+        self.jumped = td & (self.apex >= self.liftoff_height + MIN_RISE)
+        self.since_landing = torch.where(self.jumped, 0.0, self.since_landing + self.step_dt)
+        self.liftoff_height = torch.where(any_contact, base_height, self.liftoff_height)
         self.success = td & is_jump_cmd & ((self.apex - height_cmd).abs() < c.success_tolerance)
         self.num_jumps += (td & is_jump_cmd).long()
         self.num_success += self.success.long()
@@ -188,8 +204,8 @@ class JumpTracker:
 
 def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torch.Tensor) -> dict[str, float]:
     """TensorBoard scalars of the jumps that landed this step (``Jump/success_rate``, ``apex_error``, ``apex``,
-    ``aerial_time``: means over those envs; ``from_stand_apex_error`` over the flights taken after at least
-    ``FROM_STAND_S`` on the ground, when one landed); empty when none landed."""
+    ``aerial_time``: means over those envs; ``from_stand_apex_error`` over the jumps taken at least
+    ``FROM_STAND_S`` after the last one landed, when one landed); empty when none landed."""
     td = jump.touchdown & is_jump_cmd
     if not td.any():
         return {}
@@ -197,7 +213,7 @@ def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torc
            "Jump/apex_error": float((jump.apex[td] - height_cmd[td]).abs().mean()),
            "Jump/apex": float(jump.apex[td].mean()),
            "Jump/aerial_time": float(jump.air_time[td].mean())}
-    from_stand = td & (jump.stance_time >= FROM_STAND_S)
+    from_stand = td & jump.jumped & (jump.stance_time >= FROM_STAND_S)
     if from_stand.any():
         log["Jump/from_stand_apex_error"] = float((jump.apex[from_stand] - height_cmd[from_stand]).abs().mean())
     return log

@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 from omninet_robots.spec import JOINT_PARTS, LEGS
 
+from omninet_gym.mdp.jump import MIN_RISE
+
 JOINT_TYPES: tuple[str, ...] = JOINT_PARTS
 LEG_NAMES: tuple[str, ...] = LEGS
 TAKEOFF_PHASE = 1
@@ -85,7 +87,7 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 
 def find_jumps(tr: dict[str, np.ndarray], env: int, dt: float, body_length: float, leg_length: float,
-               landing_window_s: float = 0.2, start_step: int = 0, min_rise: float = 0.02) -> list[JumpRecord]:
+               landing_window_s: float = 0.2, start_step: int = 0, min_rise: float = MIN_RISE) -> list[JumpRecord]:
     """Segment one robot's trace (``Trace.env(i)``) into jumps; flights lifting off before ``start_step``
     (settling) or rising less than ``min_rise`` above the lift-off height are skipped."""
     contact_any = np.asarray(np.any(np.asarray(tr["contact"]).reshape(len(tr["contact"]), -1), axis=1), dtype=bool)

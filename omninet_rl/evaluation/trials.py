@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from omninet_gym import make_env
+from omninet_gym.mdp.jump import MIN_RISE
 from omninet_gym.tasks.presets import make_eval_cfg
 from omninet_rl.deploy.controller import ControlLoop, DirectLoop, SwitchCfg
 from omninet_rl.deploy.policy import (
@@ -67,9 +68,9 @@ class EvalCfg:
     """Run each trial through :class:`~omninet_rl.deploy.controller.ControlLoop` (jump -> stand switching)."""
     landing_window_s: float = 0.2
     """Seconds after touch-down that still belong to a jump (landing phase; max speed and peak torques)."""
-    min_rise: float = 0.02
+    min_rise: float = MIN_RISE
     """A flight is a jump when the base rises at least this much [m] above its lift-off height (a stumble or a
-    sag with all feet briefly off the ground is not)."""
+    sag with all feet briefly off the ground is not); the training's rule (``omninet_gym.mdp.jump.MIN_RISE``)."""
     plots: bool = True
     """Write the PNGs (height over a jump, angles and torques with phase bands)."""
 

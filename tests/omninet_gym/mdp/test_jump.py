@@ -7,7 +7,7 @@ import torch
 
 from omninet_gym import Phase, make_cfg, make_env
 from omninet_gym.config import JumpCfg
-from omninet_gym.mdp.jump import FROM_STAND_S, NO_TUCK, JumpTracker, touchdown_log
+from omninet_gym.mdp.jump import FROM_STAND_S, MIN_RISE, NO_TUCK, JumpTracker, touchdown_log
 
 
 def scripted_hop(env, steps: int = 110) -> list[dict]:
@@ -168,29 +168,55 @@ def test_tuck_is_the_flight_highest_mean_foot_height():
     assert float(tr.tuck[0]) == NO_TUCK
 
 
-def test_stance_time_is_the_ground_time_before_the_lift_off():
-    """``stance_time``: the unbroken time on the ground before a flight, kept through the flight and the next
-    stance; a two-step stance between hops is short, a stand's long; 0 again after a reset."""
+def _feed(tr: JumpTracker, seq: list[tuple[torch.Tensor, float]]) -> list[tuple[float, bool]]:
+    """Feed (foot forces, base height) steps; per step (stance_time, jumped)."""
+    out = []
+    for f, z in seq:
+        tr.update(f, torch.tensor([z]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
+                  torch.tensor([True]))
+        out.append((float(tr.stance_time[0]), bool(tr.jumped[0])))
+    return out
+
+
+def test_stance_time_is_the_time_since_the_last_jump_landed():
+    """``stance_time``: the time from the last jump's touch-down (or the episode's start) to a flight's lift-off,
+    kept through the flight and the next stance; a two-step stance between hops is short, a stand's long; 0 again
+    after a reset."""
     tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
     on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
-    seq = [on] * 30 + [off] * 5 + [on] * 2 + [off] * 5 + [on]
-    stance = []
-    for f in seq:
-        tr.update(f, torch.tensor([0.4]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
-                  torch.tensor([True]))
-        stance.append(float(tr.stance_time[0]))
-    # the first lift-off is at step 31 (the filter keeps step 30 in contact): 31 steps on the ground
+    flight = [(off, z) for z in (0.36, 0.45, 0.50, 0.45, 0.40)]
+    seq = [(on, 0.34)] * 30 + flight + [(on, 0.34)] * 2 + flight + [(on, 0.34)]
+    steps = _feed(tr, seq)
+    stance = [s for s, _ in steps]
+    # the first lift-off is at step 31 (the filter keeps step 30 in contact): 31 steps since the start
     assert stance[30] == 0.0 and stance[31] == pytest.approx(31 * 0.02)
     assert stance[36] == pytest.approx(31 * 0.02)  # kept through the flight and the short stance after it
-    assert stance[38] == pytest.approx(3 * 0.02)  # the hop's stance: 2 steps + the filtered one
+    assert steps[35][1]  # the touch-down of a flight that rose: a jump
+    assert stance[38] == pytest.approx(2 * 0.02)  # the hop's stance: 2 steps after the touch-down step
     tr.reset(torch.tensor([0]))
-    assert float(tr.stance_time[0]) == 0.0 and float(tr.ground_time[0]) == 0.0
+    assert float(tr.stance_time[0]) == 0.0 and float(tr.since_landing[0]) == 0.0
+
+
+def test_a_shuffle_is_not_a_jump_and_keeps_the_stance():
+    """Feet leaving the ground together while the base does not rise ``MIN_RISE``: not ``jumped``, and the jump
+    after it still counts its stance from the episode's start (a jump from a stand)."""
+    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
+    on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
+    flight = [(off, z) for z in (0.36, 0.45, 0.50, 0.45, 0.40)]
+    seq = [(on, 0.34)] * 20 + [(off, 0.345)] * 3 + [(on, 0.34)] * 10 + flight + [(on, 0.34)]
+    steps = _feed(tr, seq)
+    shuffle_td, jump_td = 23, len(seq) - 1
+    assert not steps[shuffle_td][1] and steps[jump_td][1]
+    assert steps[jump_td][0] == pytest.approx(34 * 0.02)  # 21 + 3 + 10 steps before the jump's lift-off
+    assert steps[jump_td][0] >= FROM_STAND_S
+    assert 0.345 - 0.34 < MIN_RISE < 0.50 - 0.34
 
 
 def test_touchdown_log_reports_jumps_from_a_stand_apart():
     tr = JumpTracker(JumpCfg(), 3, 0.02, 0.34, torch.device("cpu"))
     tr.touchdown = torch.tensor([True, True, False])
     tr.apex = torch.tensor([0.50, 0.60, 0.70])
+    tr.jumped = torch.tensor([True, True, False])
     tr.stance_time = torch.tensor([0.9, 0.1, 0.9])  # a standing start, a hop, one still in the air
     log = touchdown_log(tr, torch.tensor([0.55, 0.55, 0.55]), torch.tensor([True, True, True]))
     assert log["Jump/apex_error"] == pytest.approx(0.05)
