@@ -67,6 +67,8 @@ def evaluate(agent: Agent, task: str = "jump", robot: str = "go2", commands: Seq
     cfg = cfg or EvalCfg()
     if cfg.trials < 1:
         raise ValueError(f"trials must be >= 1, got {cfg.trials}")
+    if cfg.settle_s < 0:
+        raise ValueError(f"settle must be >= 0 s, got {cfg.settle_s}")
     cc = make_cfg(task, robot).commands
     checker = CommandChecker(trained_ranges(agent, default_ranges(task, robot)), cc.jump_min_height, cc.stand_height)
     train_seed = (agent.info.get("network") or {}).get("train_seed") if agent.info else None
@@ -145,6 +147,8 @@ def add_eval_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trials", type=int, default=5, metavar="K", help="trials per command (default 5)")
     p.add_argument("--duration", type=float, default=4.0, metavar="S",
                    help="seconds each trial holds its command (default 4)")
+    p.add_argument("--settle", type=float, default=0.6, metavar="S",
+                   help="seconds of stand command before it (default 0.6)")
     p.add_argument("--commands", default=None, metavar="LIST|FILE.json",
                    help="default set, comma-separated names of it "
                    f"({', '.join(c.name for c in DEFAULT_COMMANDS)}), or a JSON list of "

@@ -46,7 +46,8 @@ class EvalCfg:
     duration_s: float = 4.0
     """Seconds each trial holds the command (after settling)."""
     settle_s: float = 0.6
-    """Seconds of stand command first, so every trial starts standing."""
+    """Seconds of stand command first, so every trial starts standing (at 0.6 s a robot dropped from the randomised
+    initial state may still bounce: see docs/evaluation.md)."""
     seed: int = 10_000
     """Env seed of the first command; command j uses seed + j (far from the training seeds)."""
     randomize: bool = True
@@ -77,7 +78,8 @@ class EvalCfg:
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> EvalCfg:
         """From the flags of :func:`add_eval_args` (plus ``--terrain`` and ``--controller``)."""
-        return cls(trials=args.trials, duration_s=args.duration, seed=args.eval_seed, randomize=not args.no_randomize,
+        return cls(trials=args.trials, duration_s=args.duration, settle_s=args.settle, seed=args.eval_seed,
+                   randomize=not args.no_randomize,
                    terrain=args.terrain, controller=args.controller, plots=not args.no_plots,
                    terminations=args.terminations, motor=args.motor, device=args.device,
                    roughness=getattr(args, "roughness", None), env_fields=config_overrides(args, "env"))

@@ -148,6 +148,8 @@ def test_eval_env_cfg_never_clips_and_keeps_defaults():
         ev.eval_env_cfg("jump", "go2", terrain="rough", roughness=-0.01)
     args = ev.build_parser().parse_args(["--terrain", "rough", "--roughness", "0.08"])
     assert ev.EvalCfg.from_args(args).roughness == 0.08
+    assert ev.EvalCfg.from_args(args).settle_s == ev.EvalCfg().settle_s == 0.6
+    assert ev.EvalCfg.from_args(ev.build_parser().parse_args(["--settle", "2"])).settle_s == 2.0
 
 
 def _check_report(report: dict, names: list[str]) -> None:
@@ -223,6 +225,8 @@ def test_evaluate_refuses_the_training_seed():
     agent.info = {"network": {"train_seed": 10_000}}
     with pytest.raises(ValueError, match="training seed"):
         ev.evaluate(agent, cfg=ev.EvalCfg(trials=1, duration_s=0.1), verbose=False)
+    with pytest.raises(ValueError, match="settle"):
+        ev.evaluate(ZeroAgent(), cfg=ev.EvalCfg(trials=1, duration_s=0.1, settle_s=-1), verbose=False)
 
 
 def test_cycle_metrics_span_lift_off_to_lift_off():
