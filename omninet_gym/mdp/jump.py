@@ -43,8 +43,8 @@ class Phase(enum.IntEnum):
 
 
 FROM_STAND_S = 0.4
-"""A jump taken at least this long [s] after the last one landed is a jump from a stand (a hop's stance:
-~0.1-0.25 s)."""
+"""The first jump of a jump command (``JumpTracker.first_jump``) taken at least this long [s] after the last jump
+landed is a jump from a stand (a hop's stance: ~0.1-0.25 s)."""
 
 MIN_RISE = 0.02
 """A flight is a jump when its apex is at least this far [m] above its lift-off height (the evaluation's rule,
@@ -77,6 +77,11 @@ class JumpTracker:
         """True on a touch-down step whose apex is within tolerance of the command."""
         self.jumped = z()
         """True on a touch-down step whose flight rose at least ``MIN_RISE`` above its lift-off height."""
+        self.first_jump = z()
+        """True on the touch-down of the first jump of a jump command: since the episode's start, or since the
+        command switched from a stand to a jump. With ``stance_time >= FROM_STAND_S`` a jump from a stand."""
+        self._first_pending = z()
+        self._was_jump_cmd = z()
         self.liftoff_height = torch.full((n,), nominal_height, device=device)
         """Base height on the last step with a foot on the ground (in a flight: where it lifted off)."""
         self.apex = torch.full((n,), nominal_height, device=device)
@@ -119,12 +124,15 @@ class JumpTracker:
             self.touchdown,
             self.success,
             self.jumped,
+            self.first_jump,
+            self._was_jump_cmd,
         ):
             t[env_ids] = False
         self.apex[env_ids] = self.nominal_height
         self.tuck[env_ids] = NO_TUCK
         self.air_time[env_ids] = 0.0
         self.since_touchdown[env_ids] = 1e6
+        self._first_pending[env_ids] = True
         self.liftoff_height[env_ids] = self.nominal_height
         self.since_landing[env_ids] = 0.0
         self.stance_time[env_ids] = 0.0
@@ -173,6 +181,10 @@ class JumpTracker:
         self.air_time = torch.where(flying, self.air_time + self.step_dt, self.air_time)
         td = self.touchdown
         self.jumped = td & (self.apex >= self.liftoff_height + MIN_RISE)
+        self._first_pending |= is_jump_cmd & ~self._was_jump_cmd
+        self._was_jump_cmd = is_jump_cmd.clone()
+        self.first_jump = self.jumped & is_jump_cmd & self._first_pending
+        self._first_pending &= ~self.first_jump
         self.since_landing = torch.where(self.jumped, 0.0, self.since_landing + self.step_dt)
         self.liftoff_height = torch.where(any_contact, base_height, self.liftoff_height)
         self.success = td & is_jump_cmd & ((self.apex - height_cmd).abs() < c.success_tolerance)
@@ -204,8 +216,9 @@ class JumpTracker:
 
 def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torch.Tensor) -> dict[str, float]:
     """TensorBoard scalars of the jumps that landed this step (``Jump/success_rate``, ``apex_error``, ``apex``,
-    ``aerial_time``: means over those envs; ``from_stand_apex_error`` over the jumps taken at least
-    ``FROM_STAND_S`` after the last one landed, when one landed); empty when none landed."""
+    ``aerial_time``: means over those envs; ``from_stand_apex_error`` over the jumps from a stand: a command's
+    first jump, taken at least ``FROM_STAND_S`` after the last one landed, when one landed); empty when none
+    landed."""
     td = jump.touchdown & is_jump_cmd
     if not td.any():
         return {}
@@ -213,7 +226,7 @@ def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torc
            "Jump/apex_error": float((jump.apex[td] - height_cmd[td]).abs().mean()),
            "Jump/apex": float(jump.apex[td].mean()),
            "Jump/aerial_time": float(jump.air_time[td].mean())}
-    from_stand = td & jump.jumped & (jump.stance_time >= FROM_STAND_S)
+    from_stand = td & jump.first_jump & (jump.stance_time >= FROM_STAND_S)
     if from_stand.any():
         log["Jump/from_stand_apex_error"] = float((jump.apex[from_stand] - height_cmd[from_stand]).abs().mean())
     return log
