@@ -9,6 +9,7 @@ One ``JumpTracker.update`` per policy step, after physics, in this order (docs/n
 4. ``touchdown`` is the first step with contact after a flight: the apex of that flight is judged there;
 5. success: |apex - h_cmd| < tolerance at touch-down, for jump commands only; ``jumped``: the flight rose at least
    ``MIN_RISE`` above its lift-off height (the evaluation's rule for a jump; a lower one is a shuffle of the feet);
+   ``first_jump``: the first jump of a jump command (since the episode's start or a stand -> jump switch);
 6. on the step after touch-down the apex resets to the nominal standing height and a new jump can start
    (so on the touch-down step itself ``apex`` is still that flight's apex, for rewards and evaluation).
 
