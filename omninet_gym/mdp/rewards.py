@@ -157,14 +157,16 @@ def flight_tuck(env: OmniJumpEnv, untucked: float = -0.30, tucked: float = -0.15
 
 
 def jump_from_stand(env: OmniJumpEnv, min_stance: float = FROM_STAND_S, scale: float = 0.10) -> torch.Tensor:
-    """On the touch-down of a jump command's first jump (``JumpTracker.first_jump``: since the episode's start or
-    a switch from a stand command) taken at least ``min_stance`` [s] after the last jump landed: 1 - |apex - h*| /
-    ``scale``, clipped to [0, 1] (shaping option, not in Table I). The first jump from a stand, which every user's
-    robot starts with, is rare in training and comes short; a success-only bonus is never paid while it misses,
-    this one pays every centimetre towards the command. Neither a shuffle of the feet (a flight that does not rise)
-    nor a pause between the hops of one command (it would pay waiting) earns it."""
+    """On the touch-down of a jump command's jump (``JumpTracker.jumped``) taken at least ``min_stance`` [s] after
+    the last jump landed: 1 - |apex - h*| / ``scale``, clipped to [0, 1] (shaping option, not in Table I). The first
+    jump from a stand, which every user's robot starts with, is rare in training (a hop's stance is ~0.1-0.25 s)
+    and comes short; a success-only bonus is never paid while it misses, this one pays every centimetre towards
+    the command. A shuffle of the feet (a flight that does not rise) is neither paid nor restarts the stance. At
+    the recipe's weight a pause between hops does not pay; at 2.5 times it the policy paused to be paid again, and
+    paying only a command's first jump (``JumpTracker.first_jump``) left some robots standing on jump commands
+    (docs/notes/training.md, "What the first-jump bonus was paid on")."""
     j = env.jump
-    landed = j.touchdown & j.first_jump & (j.stance_time >= min_stance)
+    landed = j.touchdown & j.jumped & env.commands.is_jump & (j.stance_time >= min_stance)
     return (1.0 - (j.apex - env.commands.command[:, 3]).abs() / scale).clamp(0.0, 1.0) * landed
 
 

@@ -90,12 +90,12 @@ def test_flight_tuck_pays_successful_jumps_by_their_tuck():
 def test_jump_from_stand_pays_landings_after_a_long_stance_by_their_apex():
     env = fake_env()  # env 0: jump command 0.65 m, apex 0.60; env 1: a stand command
     env.jump.touchdown = torch.tensor([True, True])
-    env.jump.first_jump = torch.tensor([True, False])  # env 1's stand command has no jump
+    env.jump.jumped = torch.tensor([True, True])
     env.jump.stance_time = torch.tensor([0.8, 0.8])
     close(R.jump_from_stand(env), [0.5, 0.0])  # 5 cm short of 0.65 m on a 10 cm scale; no jump commanded
-    env.jump.first_jump = torch.tensor([False, False])  # a later jump of the command (after a pause), or a shuffle
+    env.jump.jumped = torch.tensor([False, True])  # a shuffle of the feet, not a jump
     close(R.jump_from_stand(env), [0.0, 0.0])
-    env.jump.first_jump = torch.tensor([True, False])
+    env.jump.jumped = torch.tensor([True, True])
     env.jump.stance_time = torch.tensor([0.2, 0.8])  # a hop's stance
     close(R.jump_from_stand(env), [0.0, 0.0])
     env.jump.stance_time = torch.tensor([0.8, 0.8])
