@@ -170,17 +170,6 @@ def jump_from_stand(env: OmniJumpEnv, min_stance: float = FROM_STAND_S, scale: f
     return (1.0 - (j.apex - env.commands.command[:, 3]).abs() / scale).clamp(0.0, 1.0) * landed
 
 
-def jump_miss(env: OmniJumpEnv, scale: float = 0.10) -> torch.Tensor:
-    """On the touch-down of a jump command's jump (``JumpTracker.jumped``) outside the success band:
-    (|apex - h*| - tolerance) / ``scale``, clipped to [0, 1]; 0 inside the band (shaping option, not in Table I; a
-    negative weight makes a miss cost what a success pays). Eq. 5 pays successes only, so a policy loses nothing by
-    a short hop that gets it into its rhythm sooner; ``evaluate``'s success rate counts every jump."""
-    j = env.jump
-    missed = j.touchdown & j.jumped & env.commands.is_jump
-    excess = (j.apex - env.commands.command[:, 3]).abs() - j.cfg.success_tolerance
-    return (excess / scale).clamp(0.0, 1.0) * missed
-
-
 def fall(env: OmniJumpEnv) -> torch.Tensor:
     """1 on the step a termination ends the episode (a fall; time-outs and leaving the terrain do not count): the
     termination penalty of Isaac Lab and legged_gym (shaping option, not in Table I). Rewards are computed after the

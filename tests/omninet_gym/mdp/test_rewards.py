@@ -266,17 +266,3 @@ def test_reward_weights_override_add_and_drop_terms():
     assert "joint_acc" not in m.terms and cfg.rewards.orientation.weight == -0.8
     with pytest.raises(ValueError, match="names neither a term"):
         make_env("jump", "go2", num_envs=1, cfg=dataclasses.replace(cfg, reward_weights={"jump_higher": 1.0}))
-
-
-def test_jump_miss_costs_jumps_outside_the_band_by_their_excess():
-    env = fake_env()  # env 0: jump command 0.65 m, apex 0.60; env 1: a stand command
-    env.jump.cfg = SimpleNamespace(success_tolerance=0.04)
-    env.jump.touchdown = torch.tensor([True, True])
-    env.jump.jumped = torch.tensor([True, True])
-    close(R.jump_miss(env), [0.1, 0.0])  # 5 cm off: 1 cm past the band on a 10 cm scale; no jump commanded
-    env.jump.apex = torch.tensor([0.63, 0.34])
-    close(R.jump_miss(env), [0.0, 0.0])  # inside the band
-    env.jump.apex = torch.tensor([0.40, 0.34])
-    close(R.jump_miss(env), [1.0, 0.0])  # clipped
-    env.jump.jumped = torch.tensor([False, True])  # a shuffle
-    close(R.jump_miss(env), [0.0, 0.0])
