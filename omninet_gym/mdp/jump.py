@@ -44,8 +44,8 @@ class Phase(enum.IntEnum):
 
 
 FROM_STAND_S = 0.4
-"""The first jump of a jump command (``JumpTracker.first_jump``) taken at least this long [s] after the last jump
-landed is a jump from a stand (a hop's stance: ~0.1-0.25 s)."""
+"""A jump taken at least this long [s] after the last jump landed follows a stand (a hop's stance: ~0.1-0.25 s):
+``jump_from_stand`` pays every such jump, the ``from_stand_apex_error`` log takes a command's first one."""
 
 MIN_RISE = 0.02
 """A flight is a jump when its apex is at least this far [m] above its lift-off height (the evaluation's rule,
@@ -183,7 +183,7 @@ class JumpTracker:
         td = self.touchdown
         self.jumped = td & (self.apex >= self.liftoff_height + MIN_RISE)
         self._first_pending |= is_jump_cmd & ~self._was_jump_cmd
-        self._was_jump_cmd = is_jump_cmd.clone()
+        self._was_jump_cmd.copy_(is_jump_cmd)
         self.first_jump = self.jumped & is_jump_cmd & self._first_pending
         self._first_pending &= ~self.first_jump
         self.since_landing = torch.where(self.jumped, 0.0, self.since_landing + self.step_dt)
