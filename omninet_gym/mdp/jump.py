@@ -9,7 +9,6 @@ One ``JumpTracker.update`` per policy step, after physics, in this order (docs/n
 4. ``touchdown`` is the first step with contact after a flight: the apex of that flight is judged there;
 5. success: |apex - h_cmd| < tolerance at touch-down, for jump commands only; ``jumped``: the flight rose at least
    ``MIN_RISE`` above its lift-off height (the evaluation's rule for a jump; a lower one is a shuffle of the feet);
-   ``first_jump``: the first jump of a jump command (since the episode's start or a stand -> jump switch);
 6. on the step after touch-down the apex resets to the nominal standing height and a new jump can start
    (so on the touch-down step itself ``apex`` is still that flight's apex, for rewards and evaluation).
 
@@ -44,8 +43,8 @@ class Phase(enum.IntEnum):
 
 
 FROM_STAND_S = 0.4
-"""A jump taken at least this long [s] after the last jump landed follows a stand (a hop's stance: ~0.1-0.25 s):
-``jump_from_stand`` pays every such jump, the ``from_stand_apex_error`` log takes a command's first one."""
+"""A jump taken at least this long [s] after the last jump landed is a jump from a stand (a hop's stance:
+~0.1-0.25 s): ``jump_from_stand`` pays it, the ``from_stand_apex_error`` log follows it."""
 
 MIN_RISE = 0.02
 """A flight is a jump when its apex is at least this far [m] above its lift-off height (the evaluation's rule,
@@ -78,11 +77,6 @@ class JumpTracker:
         """True on a touch-down step whose apex is within tolerance of the command."""
         self.jumped = z()
         """True on a touch-down step whose flight rose at least ``MIN_RISE`` above its lift-off height."""
-        self.first_jump = z()
-        """True on the touch-down of the first jump of a jump command: since the episode's start, or since the
-        command switched from a stand to a jump. With ``stance_time >= FROM_STAND_S`` a jump from a stand."""
-        self._first_pending = z()
-        self._was_jump_cmd = z()
         self.liftoff_height = torch.full((n,), nominal_height, device=device)
         """Base height on the last step with a foot on the ground (in a flight: where it lifted off)."""
         self.apex = torch.full((n,), nominal_height, device=device)
@@ -125,15 +119,12 @@ class JumpTracker:
             self.touchdown,
             self.success,
             self.jumped,
-            self.first_jump,
-            self._was_jump_cmd,
         ):
             t[env_ids] = False
         self.apex[env_ids] = self.nominal_height
         self.tuck[env_ids] = NO_TUCK
         self.air_time[env_ids] = 0.0
         self.since_touchdown[env_ids] = 1e6
-        self._first_pending[env_ids] = True
         self.liftoff_height[env_ids] = self.nominal_height
         self.since_landing[env_ids] = 0.0
         self.stance_time[env_ids] = 0.0
@@ -182,10 +173,6 @@ class JumpTracker:
         self.air_time = torch.where(flying, self.air_time + self.step_dt, self.air_time)
         td = self.touchdown
         self.jumped = td & (self.apex >= self.liftoff_height + MIN_RISE)
-        self._first_pending |= is_jump_cmd & ~self._was_jump_cmd
-        self._was_jump_cmd.copy_(is_jump_cmd)
-        self.first_jump = self.jumped & is_jump_cmd & self._first_pending
-        self._first_pending &= ~self.first_jump
         self.since_landing = torch.where(self.jumped, 0.0, self.since_landing + self.step_dt)
         self.liftoff_height = torch.where(any_contact, base_height, self.liftoff_height)
         self.success = td & is_jump_cmd & ((self.apex - height_cmd).abs() < c.success_tolerance)
@@ -217,8 +204,8 @@ class JumpTracker:
 
 def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torch.Tensor) -> dict[str, float]:
     """TensorBoard scalars of the jumps that landed this step (``Jump/success_rate``, ``apex_error``, ``apex``,
-    ``aerial_time``: means over those envs; ``from_stand_apex_error`` over the jumps from a stand: a command's
-    first jump, taken at least ``FROM_STAND_S`` after the last one landed, when one landed); empty when none
+    ``aerial_time``: means over those envs; ``from_stand_apex_error`` over the jumps taken at least
+    ``FROM_STAND_S`` after the last one landed, when one landed: those ``jump_from_stand`` pays); empty when none
     landed."""
     td = jump.touchdown & is_jump_cmd
     if not td.any():
@@ -227,7 +214,7 @@ def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torc
            "Jump/apex_error": float((jump.apex[td] - height_cmd[td]).abs().mean()),
            "Jump/apex": float(jump.apex[td].mean()),
            "Jump/aerial_time": float(jump.air_time[td].mean())}
-    from_stand = td & jump.first_jump & (jump.stance_time >= FROM_STAND_S)
+    from_stand = td & jump.jumped & (jump.stance_time >= FROM_STAND_S)
     if from_stand.any():
         log["Jump/from_stand_apex_error"] = float((jump.apex[from_stand] - height_cmd[from_stand]).abs().mean())
     return log

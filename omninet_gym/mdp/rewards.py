@@ -163,7 +163,7 @@ def jump_from_stand(env: OmniJumpEnv, min_stance: float = FROM_STAND_S, scale: f
     and comes short; a success-only bonus is never paid while it misses, this one pays every centimetre towards
     the command. A shuffle of the feet (a flight that does not rise) is neither paid nor restarts the stance. At
     the recipe's weight a pause between hops does not pay; at 2.5 times it the policy paused to be paid again, and
-    paying only a command's first jump (``JumpTracker.first_jump``) left some robots standing on jump commands
+    paying only a command's first jump left some robots standing on jump commands
     (docs/notes/training.md, "What the first-jump bonus was paid on")."""
     j = env.jump
     landed = j.touchdown & j.jumped & env.commands.is_jump & (j.stance_time >= min_stance)

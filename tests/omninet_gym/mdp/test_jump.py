@@ -168,16 +168,13 @@ def test_tuck_is_the_flight_highest_mean_foot_height():
     assert float(tr.tuck[0]) == NO_TUCK
 
 
-def _feed(tr: JumpTracker, seq: list[tuple[torch.Tensor, float]], jump_cmd: list[bool] | None = None
-          ) -> list[tuple[float, bool, bool]]:
-    """Feed (foot forces, base height) steps under a jump command (or ``jump_cmd[k]``); per step
-    (stance_time, jumped, first_jump)."""
+def _feed(tr: JumpTracker, seq: list[tuple[torch.Tensor, float]]) -> list[tuple[float, bool]]:
+    """Feed (foot forces, base height) steps under a jump command; per step (stance_time, jumped)."""
     out = []
-    for k, (f, z) in enumerate(seq):
-        is_jump = True if jump_cmd is None else jump_cmd[k]
+    for f, z in seq:
         tr.update(f, torch.tensor([z]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
-                  torch.tensor([is_jump]))
-        out.append((float(tr.stance_time[0]), bool(tr.jumped[0]), bool(tr.first_jump[0])))
+                  torch.tensor([True]))
+        out.append((float(tr.stance_time[0]), bool(tr.jumped[0])))
     return out
 
 
@@ -190,7 +187,7 @@ def test_stance_time_is_the_time_since_the_last_jump_landed():
     flight = [(off, z) for z in (0.36, 0.45, 0.50, 0.45, 0.40)]
     seq = [(on, 0.34)] * 30 + flight + [(on, 0.34)] * 2 + flight + [(on, 0.34)]
     steps = _feed(tr, seq)
-    stance = [s for s, _, _ in steps]
+    stance = [s for s, _ in steps]
     # the first lift-off is at step 31 (the filter keeps step 30 in contact): 31 steps since the start
     assert stance[30] == 0.0 and stance[31] == pytest.approx(31 * 0.02)
     assert stance[36] == pytest.approx(31 * 0.02)  # kept through the flight and the short stance after it
@@ -213,35 +210,24 @@ def test_a_shuffle_is_not_a_jump_and_keeps_the_stance():
     assert steps[jump_td][0] == pytest.approx(34 * 0.02)  # 21 + 3 + 10 steps before the jump's lift-off
     assert steps[jump_td][0] >= FROM_STAND_S
     assert 0.345 - 0.34 < MIN_RISE < 0.50 - 0.34
-    assert steps[jump_td][2]  # and the command's first jump
-
-
-def test_first_jump_is_the_first_of_a_jump_command():
-    """``first_jump``: the episode's first jump and the first after a stand -> jump switch, not a later hop of the
-    same command however long the pause before it."""
-    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
-    on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
-    flight = [(off, z) for z in (0.36, 0.45, 0.50, 0.45, 0.40)]
-    hop = [(on, 0.34)] * 30 + flight
-    seq = hop + hop + hop + [(on, 0.34)] * 5
-    cmd = [True] * 70 + [False] * 10 + [True] * (len(seq) - 80)  # a stand command during the third stance
-    firsts = [k for k, (_, _, first) in enumerate(_feed(tr, seq, cmd)) if first]
-    assert firsts == [35, 105]  # the first touch-down, and the one after the stand; the second hop is not
-    tr.reset(torch.tensor([0]))
-    assert firsts == [k for k, (_, _, first) in enumerate(_feed(tr, seq, cmd)) if first]  # pending again after reset
 
 
 def test_touchdown_log_reports_jumps_from_a_stand_apart():
     tr = JumpTracker(JumpCfg(), 3, 0.02, 0.34, torch.device("cpu"))
     tr.touchdown = torch.tensor([True, True, False])
     tr.apex = torch.tensor([0.50, 0.60, 0.70])
-    tr.first_jump = torch.tensor([True, True, False])
+    tr.jumped = torch.tensor([True, True, False])
     tr.stance_time = torch.tensor([0.9, 0.1, 0.9])  # a standing start, a hop, one still in the air
     log = touchdown_log(tr, torch.tensor([0.55, 0.55, 0.55]), torch.tensor([True, True, True]))
     assert log["Jump/apex_error"] == pytest.approx(0.05)
     assert log["Jump/from_stand_apex_error"] == pytest.approx(0.05)
     tr.stance_time = torch.tensor([0.1, 0.1, 0.9])
     assert "Jump/from_stand_apex_error" not in touchdown_log(tr, torch.full((3,), 0.55), torch.ones(3, dtype=torch.bool))
+    tr.stance_time = torch.tensor([0.9, 0.9, 0.9])
+    tr.jumped = torch.tensor([False, True, False])  # a shuffle after the stand, then a jump from a stand
+    tr.apex = torch.tensor([0.36, 0.60, 0.70])
+    log = touchdown_log(tr, torch.full((3,), 0.55), torch.ones(3, dtype=torch.bool))
+    assert log["Jump/from_stand_apex_error"] == pytest.approx(0.05)  # the jump's |0.60 - 0.55|, not the shuffle's
 
 
 def test_pose_terms_switch_with_phase(hop):
