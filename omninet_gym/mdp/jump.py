@@ -208,15 +208,20 @@ def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torc
     ``FROM_STAND_S`` after the last one landed, when one landed: those ``jump_from_stand`` pays); empty when none
     landed."""
     td = jump.touchdown & is_jump_cmd
-    if not td.any():
-        return {}
-    log = {"Jump/success_rate": float(jump.success[td].float().mean()),
-           "Jump/apex_error": float((jump.apex[td] - height_cmd[td]).abs().mean()),
-           "Jump/apex": float(jump.apex[td].mean()),
-           "Jump/aerial_time": float(jump.air_time[td].mean())}
     from_stand = td & jump.jumped & (jump.stance_time >= FROM_STAND_S)
-    if from_stand.any():
-        log["Jump/from_stand_apex_error"] = float((jump.apex[from_stand] - height_cmd[from_stand]).abs().mean())
+    error = (jump.apex - height_cmd).abs()
+    zero = torch.zeros((), device=td.device)
+    # one host transfer for all of them (a GPU env logs every step)
+    n, n_stand, success, err, apex, air, err_stand = torch.stack([
+        td.sum(), from_stand.sum(), (jump.success & td).sum(), torch.where(td, error, zero).sum(),
+        torch.where(td, jump.apex, zero).sum(), torch.where(td, jump.air_time, zero).sum(),
+        torch.where(from_stand, error, zero).sum()]).tolist()
+    if n == 0:
+        return {}
+    log = {"Jump/success_rate": success / n, "Jump/apex_error": err / n, "Jump/apex": apex / n,
+           "Jump/aerial_time": air / n}
+    if n_stand > 0:
+        log["Jump/from_stand_apex_error"] = err_stand / n_stand
     return log
 
 

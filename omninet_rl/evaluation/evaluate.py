@@ -144,22 +144,23 @@ def _plots(trace: Trace, results: list[dict[str, Any]], facts: dict[str, Any], c
 # -- CLI ----------------------------------------------------------------------------------------------------
 def add_eval_args(p: argparse.ArgumentParser) -> None:
     """Evaluation flags shared with ``play.py --eval``."""
-    p.add_argument("--trials", type=int, default=5, metavar="K", help="trials per command (default 5)")
-    p.add_argument("--duration", type=float, default=4.0, metavar="S",
-                   help="seconds each trial holds its command (default 4)")
-    p.add_argument("--settle", type=float, default=0.6, metavar="S",
-                   help="seconds of stand command before it (default 0.6)")
+    d = EvalCfg()
+    p.add_argument("--trials", type=int, default=d.trials, metavar="K", help=f"trials per command (default {d.trials})")
+    p.add_argument("--duration", type=float, default=d.duration_s, metavar="S",
+                   help=f"seconds each trial holds its command (default {d.duration_s:g})")
+    p.add_argument("--settle", type=float, default=d.settle_s, metavar="S",
+                   help=f"seconds of stand command before it (default {d.settle_s:g})")
     p.add_argument("--commands", default=None, metavar="LIST|FILE.json",
                    help="default set, comma-separated names of it "
                    f"({', '.join(c.name for c in DEFAULT_COMMANDS)}), or a JSON list of "
                    "{name, vx, vy, yaw_rate, height}")
-    p.add_argument("--eval-seed", type=int, default=10_000, metavar="S",
-                   help="env seed of the first command, +1 per command (default 10000; training uses 1 + rank)")
+    p.add_argument("--eval-seed", type=int, default=d.seed, metavar="S",
+                   help=f"env seed of the first command, +1 per command (default {d.seed}; training uses 1 + rank)")
     p.add_argument("--no-randomize", action="store_true",
                    help="evaluate without the training domain randomisation (then all trials are identical)")
-    p.add_argument("--terminations", default="paper", choices=("paper", "authors"),
+    p.add_argument("--terminations", default=d.terminations, choices=("paper", "authors"),
                    help="contacts that count as a fall: paper (trunk, hip, thigh, calf; default) or authors (no calf)")
-    p.add_argument("--device", default="cpu", help="torch device of the env: cpu | cuda | cuda:<i> (default cpu)")
+    p.add_argument("--device", default=d.device, help="torch device of the env: cpu | cuda | cuda:<i> (default cpu)")
     p.add_argument("--motor", default=None, choices=MOTORS,
                    help="motor model of the evaluation env (default: the one the policy was trained on; unitree: the "
                         "vendor's torque-speed curve, the Go2's default; dcmotor: the pure motor line; ideal: full "

@@ -228,6 +228,8 @@ def test_touchdown_log_reports_jumps_from_a_stand_apart():
     tr.apex = torch.tensor([0.36, 0.60, 0.70])
     log = touchdown_log(tr, torch.full((3,), 0.55), torch.ones(3, dtype=torch.bool))
     assert log["Jump/from_stand_apex_error"] == pytest.approx(0.05)  # the jump's |0.60 - 0.55|, not the shuffle's
+    tr.touchdown = torch.tensor([False, False, False])
+    assert touchdown_log(tr, torch.full((3,), 0.55), torch.ones(3, dtype=torch.bool)) == {}  # none landed
 
 
 def test_pose_terms_switch_with_phase(hop):
