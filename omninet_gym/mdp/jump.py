@@ -88,6 +88,9 @@ class JumpTracker:
         self.since_landing = torch.zeros(n, device=device)
         """Seconds since the last jump (``jumped``) touched down, or since the episode's start; flights that do not
         rise (shuffles) do not restart it."""
+        self.wait_time = torch.zeros(n, device=device)
+        """Seconds of the current jump command without a jump: since the last jump (``jumped``) touched down or the
+        command became a jump command, whichever is later; 0 on stand commands."""
         self.stance_time = torch.zeros(n, device=device)
         """``since_landing`` at the current/last flight's lift-off: a jump from a stand follows a long stance, a
         hop a short one."""
@@ -127,6 +130,7 @@ class JumpTracker:
         self.since_touchdown[env_ids] = 1e6
         self.liftoff_height[env_ids] = self.nominal_height
         self.since_landing[env_ids] = 0.0
+        self.wait_time[env_ids] = 0.0
         self.stance_time[env_ids] = 0.0
         self.phase[env_ids] = Phase.STANCE
         self.jump_displacement[env_ids] = 0.0
@@ -174,6 +178,7 @@ class JumpTracker:
         td = self.touchdown
         self.jumped = td & (self.apex >= self.liftoff_height + MIN_RISE)
         self.since_landing = torch.where(self.jumped, 0.0, self.since_landing + self.step_dt)
+        self.wait_time = torch.where(is_jump_cmd & ~self.jumped, self.wait_time + self.step_dt, 0.0)
         self.liftoff_height = torch.where(any_contact, base_height, self.liftoff_height)
         self.success = td & is_jump_cmd & ((self.apex - height_cmd).abs() < c.success_tolerance)
         self.num_jumps += (td & is_jump_cmd).long()

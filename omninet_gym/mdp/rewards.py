@@ -170,6 +170,15 @@ def jump_from_stand(env: OmniJumpEnv, min_stance: float = FROM_STAND_S, scale: f
     return (1.0 - (j.apex - env.commands.command[:, 3]).abs() / scale).clamp(0.0, 1.0) * landed
 
 
+def jump_idle(env: OmniJumpEnv, after: float = 1.0) -> torch.Tensor:
+    """1 on each step of a jump command that has gone ``after`` [s] without a jump (``JumpTracker.wait_time``), else
+    0 (shaping option, not in Table I; use a negative weight). Eq. 5 pays successes only, so standing on a jump
+    command costs nothing but the successes missed; once the first jump from a stand is paid extra
+    (``jump_from_stand``), standing through low commands becomes the cheaper answer. A hop's cycle and a first jump's
+    wait stay well below 1 s."""
+    return (env.jump.wait_time > after).float()
+
+
 def fall(env: OmniJumpEnv) -> torch.Tensor:
     """1 on the step a termination ends the episode (a fall; time-outs and leaving the terrain do not count): the
     termination penalty of Isaac Lab and legged_gym (shaping option, not in Table I). Rewards are computed after the

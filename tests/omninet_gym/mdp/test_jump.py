@@ -264,3 +264,26 @@ def test_feet_air_time_is_reported_on_the_first_contact_step():
     assert seen[:4] == [0.0, 0.0, 0.0, 0.0] and seen[4] == pytest.approx(3 * 0.02) and seen[5] == 0.0
     tr.reset(torch.tensor([0]))
     assert float(tr.feet_air_time.abs().max()) == 0.0
+
+
+def test_wait_time_counts_a_jump_command_without_a_jump():
+    """``wait_time``: 0 on a stand command, counting from the switch to a jump command, through a shuffle of the
+    feet, back to 0 on a jump's touch-down."""
+    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
+    on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
+    flight = [(off, z) for z in (0.36, 0.45, 0.50, 0.45, 0.40)]
+
+    def feed(seq, jump_cmd):
+        out = []
+        for f, z in seq:
+            tr.update(f, torch.tensor([z]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
+                      torch.tensor([jump_cmd]))
+            out.append(float(tr.wait_time[0]))
+        return out
+
+    assert feed([(on, 0.34)] * 10, False) == [0.0] * 10  # a stand command
+    waits = feed([(on, 0.34)] * 10 + [(off, 0.345)] * 3 + [(on, 0.34)] * 5 + flight + [(on, 0.34)] * 2, True)
+    assert waits[9] == pytest.approx(10 * 0.02) and waits[17] == pytest.approx(18 * 0.02)  # the shuffle: no reset
+    assert waits[-2] == 0.0 and waits[-1] == pytest.approx(0.02)  # the jump's touch-down, one step after it
+    tr.reset(torch.tensor([0]))
+    assert float(tr.wait_time[0]) == 0.0

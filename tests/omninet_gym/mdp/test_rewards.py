@@ -106,6 +106,15 @@ def test_jump_from_stand_pays_landings_after_a_long_stance_by_their_apex():
     close(R.jump_from_stand(env), [0.0, 0.0])
 
 
+def test_jump_idle_counts_steps_a_jump_command_went_without_a_jump():
+    env = fake_env()
+    env.jump.wait_time = torch.tensor([1.2, 0.6])
+    close(R.jump_idle(env), [1.0, 0.0])
+    close(R.jump_idle(env, after=0.5), [1.0, 1.0])
+    env.jump.wait_time = torch.tensor([0.0, 0.0])  # a stand command, or just landed
+    close(R.jump_idle(env), [0.0, 0.0])
+
+
 def test_lin_vel_tracking_in_heading_frame():
     env = fake_env()
     # env 0: yaw 0, v=(1, 0) vs (0.8, 0.1): err 0.04 + 0.01; env 1: yaw 90deg, world v (0, 0.5) = heading (0.5, 0)
