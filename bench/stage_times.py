@@ -9,6 +9,11 @@ looked up among the declared ones; ``--recipe`` names another. Per stage it prin
 ``Perf/learning_time`` over its iterations: the stage's wall-clock without the pauses between resumed pieces) and
 seconds per iteration. A demonstration warm start runs before iteration 0 and is not in the events: time it from
 the training's console output.
+
+Each run folder's own ``stages.yaml`` (written by ``train.py`` after every stage segment it finishes: env steps and
+wall-clock per segment) is the record of a piece that ran whole stages; this script adds up the pieces of a
+training that stopped and resumed inside stages, which ``stages.yaml`` does not cover (where both exist they agree
+to 10-20 s per stage: the wall-clock also counts the stage's env rebuild and checkpoint writes).
 """
 
 from __future__ import annotations
