@@ -100,7 +100,7 @@ class JumpTracker:
         self.jump_displacement = torch.zeros(n, 2, device=device)
         """World (x, y) base displacement of the last completed flight."""
         self.num_jumps = torch.zeros(n, dtype=torch.long, device=device)
-        """Touch-downs of jump commands this episode."""
+        """Jumps (``jumped``: shuffles of the feet do not count) that landed on jump commands this episode."""
         self.num_success = torch.zeros(n, dtype=torch.long, device=device)
         """Successful jumps this episode."""
         self.feet_air_time = torch.zeros(n, 4, device=device)
@@ -181,7 +181,7 @@ class JumpTracker:
         self.wait_time = torch.where(is_jump_cmd & ~self.jumped, self.wait_time + self.step_dt, 0.0)
         self.liftoff_height = torch.where(any_contact, base_height, self.liftoff_height)
         self.success = td & is_jump_cmd & ((self.apex - height_cmd).abs() < c.success_tolerance)
-        self.num_jumps += (td & is_jump_cmd).long()
+        self.num_jumps += (self.jumped & is_jump_cmd).long()
         self.num_success += self.success.long()
         self.jump_displacement = torch.where(td[:, None], base_xy - self.takeoff_xy, self.jump_displacement)
         self.since_touchdown = torch.where(td, 0.0, self.since_touchdown + self.step_dt)
@@ -208,12 +208,12 @@ class JumpTracker:
 
 
 def touchdown_log(jump: JumpTracker, height_cmd: torch.Tensor, is_jump_cmd: torch.Tensor) -> dict[str, float]:
-    """TensorBoard scalars of the jumps that landed this step (``Jump/success_rate``, ``apex_error``, ``apex``,
-    ``aerial_time``: means over those envs; ``from_stand_apex_error`` over the jumps taken at least
-    ``FROM_STAND_S`` after the last one landed, when one landed: those ``jump_from_stand`` pays); empty when none
-    landed."""
-    td = jump.touchdown & is_jump_cmd
-    from_stand = td & jump.jumped & (jump.stance_time >= FROM_STAND_S)
+    """TensorBoard scalars of the jumps (``JumpTracker.jumped``, the evaluation's rule: shuffles of the feet do not
+    count) that landed on jump commands this step (``Jump/success_rate``, ``apex_error``, ``apex``, ``aerial_time``:
+    means over those envs; ``from_stand_apex_error`` over the jumps taken at least ``FROM_STAND_S`` after the last
+    one landed, when one landed: those ``jump_from_stand`` pays); empty when none landed."""
+    td = jump.touchdown & jump.jumped & is_jump_cmd
+    from_stand = td & (jump.stance_time >= FROM_STAND_S)
     error = (jump.apex - height_cmd).abs()
     zero = torch.zeros((), device=td.device)
     # one host transfer for all of them (a GPU env logs every step)

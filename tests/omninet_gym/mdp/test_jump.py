@@ -212,6 +212,18 @@ def test_a_shuffle_is_not_a_jump_and_keeps_the_stance():
     assert 0.345 - 0.34 < MIN_RISE < 0.50 - 0.34
 
 
+def test_a_shuffle_is_not_counted_as_a_jump():
+    """All four feet off the ground for a few steps without the base rising ``MIN_RISE``: a touch-down, no jump."""
+    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
+    on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
+    for f, h in zip([on, on, off, off, off, on, on], [0.34, 0.34, 0.345, 0.35, 0.345, 0.34, 0.34]):
+        tr.update(f, torch.tensor([h]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
+                  torch.tensor([True]))
+        if tr.touchdown[0]:
+            assert not tr.jumped[0] and touchdown_log(tr, torch.tensor([0.55]), torch.tensor([True])) == {}
+    assert tr.num_jumps[0] == 0 and tr.num_success[0] == 0
+
+
 def test_touchdown_log_reports_jumps_from_a_stand_apart():
     tr = JumpTracker(JumpCfg(), 3, 0.02, 0.34, torch.device("cpu"))
     tr.touchdown = torch.tensor([True, True, False])
@@ -228,6 +240,9 @@ def test_touchdown_log_reports_jumps_from_a_stand_apart():
     tr.apex = torch.tensor([0.36, 0.60, 0.70])
     log = touchdown_log(tr, torch.full((3,), 0.55), torch.ones(3, dtype=torch.bool))
     assert log["Jump/from_stand_apex_error"] == pytest.approx(0.05)  # the jump's |0.60 - 0.55|, not the shuffle's
+    assert log["Jump/apex"] == pytest.approx(0.60)  # the shuffle is no jump: not in the means either
+    tr.jumped = torch.tensor([False, False, False])
+    assert touchdown_log(tr, torch.full((3,), 0.55), torch.ones(3, dtype=torch.bool)) == {}  # shuffles only
     tr.touchdown = torch.tensor([False, False, False])
     assert touchdown_log(tr, torch.full((3,), 0.55), torch.ones(3, dtype=torch.bool)) == {}  # none landed
 
