@@ -216,12 +216,14 @@ def test_a_shuffle_is_not_counted_as_a_jump():
     """All four feet off the ground for a few steps without the base rising ``MIN_RISE``: a touch-down, no jump."""
     tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
     on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
+    touchdowns = 0
     for f, h in zip([on, on, off, off, off, on, on], [0.34, 0.34, 0.345, 0.35, 0.345, 0.34, 0.34]):
         tr.update(f, torch.tensor([h]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
                   torch.tensor([True]))
         if tr.touchdown[0]:
+            touchdowns += 1
             assert not tr.jumped[0] and touchdown_log(tr, torch.tensor([0.55]), torch.tensor([True])) == {}
-    assert tr.num_jumps[0] == 0 and tr.num_success[0] == 0
+    assert touchdowns == 1 and tr.num_jumps[0] == 0 and tr.num_success[0] == 0
 
 
 def test_touchdown_log_reports_jumps_from_a_stand_apart():
