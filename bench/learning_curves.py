@@ -82,6 +82,9 @@ def main() -> None:
     ap.add_argument("--md", action="store_true", help="print the last values as a markdown table")
     ap.add_argument("--x", choices=("steps", "hours"), default="steps", help="x axis: env steps or wall-clock hours")
     ap.add_argument("--chain", action="store_true", help="the runs are consecutive parts (resumes) of one training")
+    ap.add_argument("--label", default=None,
+                    help="legend entry of a --chain (default: the first part's name); without --chain each run is "
+                         "labelled by its folder name")
     ap.add_argument("--csv", type=Path, default=None, metavar="DIR",
                     help="also write each run's plotted series as a small DIR/<run>.csv (iteration, wall_time, one column per "
                          "plotted tag), which later calls take in place of the run folder: curves outlive the runs")
@@ -98,15 +101,20 @@ def main() -> None:
     t0 = {name: min((w for pts in s.values() for _, _, w in pts), default=0.0) for name, s in data.items()}
     fig, axes = plt.subplots(2, (len(PANELS) + 1) // 2, figsize=(4.5 * ((len(PANELS) + 1) // 2), 7))
     for ax, (tag, title) in zip(axes.flat, PANELS):
+        labelled = False
         for name, series in data.items():
             pts = _find(series, tag)
             if not pts:
                 continue
+            label = name
+            if a.chain:  # one training: one legend entry
+                label = "_nolegend_" if labelled else (a.label or name)
+                labelled = True
             if a.x == "hours":
                 xs = [offset[name] + (w - t0[name]) / 3600.0 for _, _, w in pts]
             else:
                 xs = [s * per_it[name] / 1e6 for s, _, _ in pts]
-            ax.plot(xs, [v for _, v, _ in pts], label=name, color="C0" if a.chain else None)
+            ax.plot(xs, [v for _, v, _ in pts], label=label, color="C0" if a.chain else None)
         ax.set_title(title)
         ax.set_xlabel("wall-clock [h]" if a.x == "hours" else "env steps [M]")
         ax.grid(alpha=0.3)
