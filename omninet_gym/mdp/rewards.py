@@ -156,22 +156,6 @@ def flight_tuck(env: OmniJumpEnv, untucked: float = -0.30, tucked: float = -0.15
     return share * env.jump.success
 
 
-def flight_distance(env: OmniJumpEnv, cycle_s: float = 0.6, min_command: float = 0.5) -> torch.Tensor:
-    """On the touch-down of a successful jump on a planar command of at least ``min_command`` [m/s]: the flight's
-    base displacement (take-off to touch-down, ``JumpTracker.jump_displacement``) along the commanded direction, as
-    a share of the commanded speed times ``cycle_s`` [s], clipped to [0, 1] (shaping option, not in Table I). The
-    paper's jump length is this flight; the velocity terms pay the speed of a whole cycle, which the policy also
-    gets from short, quick hops. Paid once per jump and only for a jump that met its height, like ``flight_tuck``;
-    the direction is the command's in the heading frame at touch-down."""
-    cmd = env.commands.command[:, :2]
-    speed = cmd.norm(dim=1)
-    c, s = torch.cos(env.state.yaw), torch.sin(env.state.yaw)
-    direction_w = torch.stack([c * cmd[:, 0] - s * cmd[:, 1], s * cmd[:, 0] + c * cmd[:, 1]], dim=1)
-    along = (env.jump.jump_displacement * direction_w).sum(dim=1) / speed.clamp_min(1e-6)
-    share = (along / (speed * cycle_s).clamp_min(1e-6)).clamp(0.0, 1.0)
-    return share * env.jump.success * (speed >= min_command)
-
-
 def jump_from_stand(env: OmniJumpEnv, min_stance: float = FROM_STAND_S, scale: float = 0.10) -> torch.Tensor:
     """On the touch-down of a jump command's jump (``JumpTracker.jumped``) taken at least ``min_stance`` [s] after
     the last jump landed: 1 - |apex - h*| / ``scale``, clipped to [0, 1] (shaping option, not in Table I). The first

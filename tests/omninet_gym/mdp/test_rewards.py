@@ -87,26 +87,6 @@ def test_flight_tuck_pays_successful_jumps_by_their_tuck():
     close(R.flight_tuck(env), [0.0, 0.0])
 
 
-def test_flight_distance_pays_successful_flights_along_the_command():
-    env = fake_env()  # env 0: command (0.8, 0.1) at yaw 0, successful; env 1: stand command at yaw 90 deg
-    speed = math.hypot(0.8, 0.1)
-    env.jump.jump_displacement = torch.tensor([[0.24, 0.03], [0.0, 0.5]])
-    close(R.flight_distance(env), [math.hypot(0.24, 0.03) / (speed * 0.6), 0.0])  # half the target; no command
-    env.jump.jump_displacement = torch.tensor([[2.0, 0.0], [0.0, 0.0]])
-    close(R.flight_distance(env), [1.0, 0.0])  # clipped at the target
-    env.jump.jump_displacement = torch.tensor([[-0.3, 0.0], [0.0, 0.0]])
-    close(R.flight_distance(env), [0.0, 0.0])  # backwards: nothing
-    env.commands.command[1] = torch.tensor([1.0, 0.0, 0.0, 0.5])  # env 1 faces +y: forward is world +y
-    env.jump.success = torch.tensor([True, True])
-    env.jump.jump_displacement = torch.tensor([[0.0, 0.0], [0.0, 0.3]])
-    close(R.flight_distance(env), [0.0, 0.5])
-    env.jump.success = torch.tensor([True, False])  # missed its height
-    close(R.flight_distance(env), [0.0, 0.0])
-    env.commands.command[0, :2] = torch.tensor([0.3, 0.0])  # below min_command
-    env.jump.jump_displacement = torch.tensor([[0.5, 0.0], [0.0, 0.0]])
-    close(R.flight_distance(env), [0.0, 0.0])
-
-
 def test_jump_from_stand_pays_landings_after_a_long_stance_by_their_apex():
     env = fake_env()  # env 0: jump command 0.65 m, apex 0.60; env 1: a stand command
     env.jump.touchdown = torch.tensor([True, True])
