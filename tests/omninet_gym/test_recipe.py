@@ -131,3 +131,14 @@ def test_a_recipe_extended_past_an_iteration_shares_the_stages_begun_by_then():
                                                                                                  last.start)
     other_start = dataclasses.replace(longer, env_options={**omni.env_options, "rewards": "authors"})
     assert not shares_begun_stages(omni, other_start, 0)
+
+
+def test_the_jump_stages_waiting_cost_is_a_cost_and_absent_at_zero():
+    from omninet_gym.tasks.jump.recipes import jump_stages
+
+    starts = dict(omni=600, progress=1100, quiet=2000, stepping=2300, tuck=2500, stand_poses=2700, stand_starts=2850)
+    assert "jump_idle" not in jump_stages(**starts)[-1].rewards  # the Aliengo's stage: no term at all
+    assert jump_stages(**starts, idle_cost=-2.0)[-1].rewards["jump_idle"] == -2.0
+    assert get_recipe("jump", "go2").stages[-1].rewards.get("jump_idle") == -2.0
+    with pytest.raises(ValueError, match="idle_cost"):
+        jump_stages(**starts, idle_cost=2.0)
