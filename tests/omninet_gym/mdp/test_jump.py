@@ -198,8 +198,8 @@ def test_stance_time_is_the_time_since_the_last_jump_landed():
 
 
 def test_a_shuffle_is_not_a_jump_and_keeps_the_stance():
-    """Feet leaving the ground together while the base does not rise ``MIN_RISE``: not ``jumped``, and the jump
-    after it still counts its stance from the episode's start (a jump from a stand)."""
+    """Feet leaving the ground together while the base does not rise ``MIN_RISE``: not ``jumped`` nor counted in
+    ``num_jumps``, and the jump after it still counts its stance from the episode's start (a jump from a stand)."""
     tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
     on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
     flight = [(off, z) for z in (0.36, 0.45, 0.50, 0.45, 0.40)]
@@ -209,21 +209,8 @@ def test_a_shuffle_is_not_a_jump_and_keeps_the_stance():
     assert not steps[shuffle_td][1] and steps[jump_td][1]
     assert steps[jump_td][0] == pytest.approx(34 * 0.02)  # 21 + 3 + 10 steps before the jump's lift-off
     assert steps[jump_td][0] >= FROM_STAND_S
+    assert tr.num_jumps[0] == 1  # two touch-downs on a jump command, one jump
     assert 0.345 - 0.34 < MIN_RISE < 0.50 - 0.34
-
-
-def test_a_shuffle_is_not_counted_as_a_jump():
-    """All four feet off the ground for a few steps without the base rising ``MIN_RISE``: a touch-down, no jump."""
-    tr = JumpTracker(JumpCfg(), 1, 0.02, 0.34, torch.device("cpu"))
-    on, off = torch.full((1, 4), 50.0), torch.zeros(1, 4)
-    touchdowns = 0
-    for f, h in zip([on, on, off, off, off, on, on], [0.34, 0.34, 0.345, 0.35, 0.345, 0.34, 0.34]):
-        tr.update(f, torch.tensor([h]), torch.tensor([0.0]), torch.zeros(1, 2), torch.tensor([0.55]),
-                  torch.tensor([True]))
-        if tr.touchdown[0]:
-            touchdowns += 1
-            assert not tr.jumped[0] and touchdown_log(tr, torch.tensor([0.55]), torch.tensor([True])) == {}
-    assert touchdowns == 1 and tr.num_jumps[0] == 0 and tr.num_success[0] == 0
 
 
 def test_touchdown_log_reports_jumps_from_a_stand_apart():
