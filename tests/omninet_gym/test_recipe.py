@@ -136,9 +136,10 @@ def test_a_recipe_extended_past_an_iteration_shares_the_stages_begun_by_then():
 
 def test_the_jump_stages_waiting_cost_is_a_cost_and_absent_at_zero():
     starts = dict(omni=600, progress=1100, quiet=2000, stepping=2300, tuck=2500, stand_poses=2700, stand_starts=2850)
-    assert "jump_idle" not in jump_stages(**starts)[-1].rewards  # no term at all, as in the Aliengo's recipe
-    assert "jump_idle" not in get_recipe("jump", "aliengo").stages[-1].rewards
+    assert "jump_idle" not in jump_stages(**starts)[-1].rewards  # no term at all
     assert jump_stages(**starts, idle_cost=-2.0)[-1].rewards["jump_idle"] == -2.0
-    assert get_recipe("jump", "go2").stages[-1].rewards.get("jump_idle") == -2.0
+    for robot in ("go2", "aliengo"):  # one list of stages for both robots
+        assert get_recipe("jump", robot).stages[-1].rewards.get("jump_idle") == -2.0
+    assert get_recipe("jump", "go2").stages == get_recipe("jump", "aliengo").stages
     with pytest.raises(ValueError, match="idle_cost"):
         jump_stages(**starts, idle_cost=2.0)
