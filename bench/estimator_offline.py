@@ -31,7 +31,7 @@ from omninet_rl.evaluation.commands import parse_commands
 from omninet_rl.evaluation.rollout import rollout
 from omninet_rl.evaluation.trace import Trace
 from omninet_rl.evaluation.trials import EvalCfg, open_trials
-from omninet_rl.modules.estimator import ESTIMATE_TERMS
+from omninet_rl.modules.estimator import regression_loss
 
 HERE = Path(__file__).resolve().parent
 BATCH = 6144
@@ -130,8 +130,7 @@ def main() -> None:
         if step == args.steps:
             break
         b = torch.randint(0, len(x), (BATCH,))
-        out = net(x[b])
-        loss = torch.stack([((out[:, a:c] - y[b, a:c]) ** 2).mean() for a, c in ESTIMATE_TERMS.values()]).sum()
+        loss, _ = regression_loss(net(x[b]), y[b])
         opt.zero_grad()
         loss.backward()
         opt.step()
