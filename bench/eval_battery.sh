@@ -9,7 +9,7 @@
 # (eval_commands_far.json, 10 trials), stand (--script stand, 10 trials, seeds 10000 / 30000 / 50000) and demo
 # (--script paper --controller, 10 trials; demo30: 30 more from seed 30000) and rough (eval_commands_rough.json on
 # 4 and 8 cm bumps, 10 trials). All use the authors' terminations (no calf contact) like training.
-# Set BATTERY="omni wide" to run a subset. Summaries: python bench/results_table.py OUT_DIR/<name>/eval.json.
+# Set BATTERY="omni wide" to run a subset. Summaries: python bench/eval/results_table.py OUT_DIR/<name>/eval.json.
 set -euo pipefail
 
 if [[ $# -lt 2 ]]; then

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One short GPU check of the MuJoCo Warp backend (docs/installation.md), to run as-is on a machine with a CUDA GPU:
-#   1. env-steps/s at 4096 and 16384 envs (bench/sim_throughput.py --backend warp --device cuda)
+#   1. env-steps/s at 4096 and 16384 envs (bench/speed/sim_throughput.py --backend warp --device cuda)
 #   2. ~50 PPO iterations at 4096 envs (train.py --backend warp --device cuda), for the iteration time
 # Results go to $RESULTS (default: $OUT/gpu_check.txt if $OUT is set, else bench/gpu_check.txt).
 # Installs nothing when mujoco-warp, warp-lang and a CUDA torch are already importable. Each stage has its own
@@ -36,9 +36,9 @@ run() {  # run <timeout_s> <label> <command...>
     log "## $label: exit ${PIPESTATUS[0]} after $((SECONDS - t0)) s"
 }
 
-run 240 "throughput-4096 (includes JIT)" "$PY" bench/sim_throughput.py --backend warp --device cuda \
+run 240 "throughput-4096 (includes JIT)" "$PY" bench/speed/sim_throughput.py --backend warp --device cuda \
     --num-envs 4096 --warmup 20 --steps 50
-run 120 "throughput-16384" "$PY" bench/sim_throughput.py --backend warp --device cuda \
+run 120 "throughput-16384" "$PY" bench/speed/sim_throughput.py --backend warp --device cuda \
     --num-envs 16384 --warmup 10 --steps 30
 run 230 "train-4096x50" "$PY" train.py --task jump --num-envs 4096 --max-iterations 50 --device cuda \
     --backend warp --run-name gpu_check

@@ -4,7 +4,7 @@ Each env runs one parameter vector (front/rear thigh and calf targets for the cr
 push durations, settle time) as a small phase machine, hop after hop. :func:`collect_demos` rolls the profiles out
 in the training env and relabels every hop with the command it actually fulfilled (hindsight): the height command
 becomes the hop's apex, the velocity commands its mean planar velocity and yaw rate. Used by
-:mod:`omninet_rl.training.start`; the family is the one ``bench/jump_envelope.py`` searches.
+:mod:`omninet_rl.training.start`; the family is the one ``bench/eval/jump_envelope.py`` searches.
 """
 
 from __future__ import annotations

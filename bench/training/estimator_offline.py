@@ -1,7 +1,7 @@
 """How well the jump policy's height estimator could fit its own data: an offline refit on recorded rollouts.
 
-    python bench/estimator_offline.py --checkpoint checkpoints/go2_jump_athletic_s1.pt
-    python bench/estimator_offline.py --checkpoint <run>/model_3549.pt --lr 1e-3 --steps 2000 --json out.json
+    python bench/training/estimator_offline.py --checkpoint checkpoints/go2_jump_athletic_s1.pt
+    python bench/training/estimator_offline.py --checkpoint <run>/model_3549.pt --lr 1e-3 --steps 2000 --json out.json
 
 Runs the policy (the evaluation's env: domain randomisation on, the authors' terminations, the estimate's (x, y)
 frame the policy was trained with) on every command of a command file, records the normalised 920-D history, the
@@ -87,7 +87,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("--checkpoint", required=True, help="a training checkpoint of a jump policy")
     p.add_argument("--robot", default="go2")
-    p.add_argument("--commands", default=str(HERE / "eval_commands_omni.json"), help="a command file")
+    p.add_argument("--commands", default=str(HERE.parent / "eval_commands_omni.json"), help="a command file")
     p.add_argument("--train-trials", type=int, default=40)
     p.add_argument("--test-trials", type=int, default=10)
     p.add_argument("--train-seed", type=int, default=20_000)

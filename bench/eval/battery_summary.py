@@ -1,8 +1,8 @@
 """The headline numbers of a jump policy from the folders ``bench/eval_battery.sh`` wrote.
 
-    python bench/battery_summary.py eval/battery-go2            # markdown: one line per number
-    python bench/battery_summary.py eval/battery-go2 --json     # the same as JSON (keys of jump.headline.json)
-    python bench/battery_summary.py eval/a eval/b               # side by side
+    python bench/eval/battery_summary.py eval/battery-go2            # markdown: one line per number
+    python bench/eval/battery_summary.py eval/battery-go2 --json     # the same as JSON (keys of jump.headline.json)
+    python bench/eval/battery_summary.py eval/a eval/b               # side by side
 
 Vertical success is the share of jumps whose apex is within ±4 cm of the command (``num_success / num_jumps``);
 "per cycle" is the base displacement from one lift-off to the next, averaged over the trials; a range is the two

@@ -1,6 +1,6 @@
 """Learning curves against wall-clock: evaluate every checkpoint of training runs, report the time to a success.
 
-    python bench/time_to_success.py logs/jump-aliengo/<run A> logs/jump-aliengo/<run B> --robot aliengo \
+    python bench/training/time_to_success.py logs/jump-aliengo/<run A> logs/jump-aliengo/<run B> --robot aliengo \
         --height 0.50 --trials 20 --threshold 0.8 --out docs/img/time_to_success.png
 
 Every ``model_<it>.pt`` of each run is scored by ``omninet_rl.evaluate`` on one in-place command (``--height``,

@@ -1,6 +1,6 @@
 """Velocity tracking of a trot policy: mean achieved body velocity per command (after 1 s), and falls.
 
-    python bench/trot_tracking.py CHECKPOINT|POLICY.onnx [--num-envs 64] [--seconds 4] [--seed 123] [--motor ideal]
+    python bench/eval/trot_tracking.py CHECKPOINT|POLICY.onnx [--num-envs 64] [--seconds 4] [--seed 123] [--motor ideal]
 
 Runs the training env (randomisation on) with the command held fixed; prints one line per command.
 """

@@ -1,7 +1,7 @@
 """Where the up-jumps of an evaluation miss: the first jump of each trial (from the stand of the settling time)
 against the second and the later ones, and the first jumps by how soon after the command they left the ground.
 
-    python bench/first_jumps.py eval/<out>/omni/eval.json [more eval.json ...]
+    python bench/eval/first_jumps.py eval/<out>/omni/eval.json [more eval.json ...]
 
 Per up-jump command (no planar velocity): success rate / mean signed apex error [m] of the first, the second and the
 later jumps, jumps per trial, falls; then the first jumps binned by lift-off time after the command (a first jump

@@ -1,8 +1,8 @@
 """Time the OmniNet learning phase (one ``EstimatorPPO.update()``) at the paper's sizes, fp32 and bf16.
 
-    python bench/update_time.py                          # 4096 envs x 24 steps, fp32 + bf16, 3 repeats
-    python bench/update_time.py --json bench_update.json # also write the numbers as JSON ("-" for stdout)
-    python bench/update_time.py --env real --num-envs 1024 --precision bf16   # whole-iteration split on the real env
+    python bench/speed/update_time.py                          # 4096 envs x 24 steps, fp32 + bf16, 3 repeats
+    python bench/speed/update_time.py --json bench_update.json # also write the numbers as JSON ("-" for stdout)
+    python bench/speed/update_time.py --env real --num-envs 1024 --precision bf16   # whole-iteration split on the real env
 
 ``--env synthetic`` (default) fills the rollout storage with random observations of the real shapes, so only
 the learner is timed (networks 920->[258,128]->10, actor 56->[512,256,128]->12, critic 243->[512,256,128]->1,

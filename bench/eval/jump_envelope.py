@@ -1,7 +1,7 @@
 """The physical jump envelope: highest apex, longest forward / sideways jump and largest turn per jump reachable by
 open-loop joint-target profiles, under a chosen motor model.
 
-    python bench/jump_envelope.py --mode vertical|forward|lateral|yaw|all [--motor unitree dcmotor ideal]
+    python bench/eval/jump_envelope.py --mode vertical|forward|lateral|yaw|all [--motor unitree dcmotor ideal]
                                   [--num-envs 1024] [--rounds 6] [--robot go2] [--json]
 
 Several modes and motors in one call print one table (a row per mode, a column per motor), each search on its own.

@@ -1,6 +1,6 @@
 """Learning curves of training runs (TensorBoard events) as one PNG, plus the last values as a table.
 
-    python bench/learning_curves.py logs/jump-go2/<run> [<run> ...] --out docs/img/curves.png [--md]
+    python bench/training/learning_curves.py logs/jump-go2/<run> [<run> ...] --out docs/img/curves.png [--md]
                                     [--x steps|hours] [--chain] [--csv DIR]
 
 Plots, per run, against env steps (or wall-clock hours since the run's first iteration; with ``--chain`` the runs

@@ -1,6 +1,6 @@
 """Print the per-command results table of docs/notes/results.md from an ``eval.json`` of ``python -m omninet_rl.evaluate``.
 
-    python bench/results_table.py eval/jump-go2/eval.json
+    python bench/eval/results_table.py eval/jump-go2/eval.json
 
 Columns: jumps, successful jumps, trial-mean success, apex, per-cycle forward / lateral distance and heading
 change, direction error, feet height in flight (body frame), peak calf speed, share of jump steps with the calf on

@@ -1,7 +1,7 @@
 """Where one PPO update's time goes, phase by phase, with the achieved FLOP/s beside this CPU's matmul peak.
 
-    python bench/profile_update.py                       # cpu preset (1024 x 24) and paper size (4096 x 24), bf16
-    python bench/profile_update.py --num-envs 1024 --precision fp32 --json -
+    python bench/speed/profile_update.py                       # cpu preset (1024 x 24) and paper size (4096 x 24), bf16
+    python bench/speed/profile_update.py --num-envs 1024 --precision fp32 --json -
 
 Replays ``EstimatorPPO.update`` (same mini-batches, same loss via ``compute_loss``) with a timer around each phase:
 mini-batch gathering, the forward pass (estimator + actor + critic, inside ``compute_loss``), backward, gradient

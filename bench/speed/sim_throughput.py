@@ -1,7 +1,7 @@
 """Env-step throughput vs raw physics on the same model and settings.
 
-    python bench/sim_throughput.py --num-envs 4096 [--steps 50] [--task jump] [--robot go2] [--json]
-    python bench/sim_throughput.py --num-envs 4096 --backend warp --device cuda     # MuJoCo Warp on a GPU
+    python bench/speed/sim_throughput.py --num-envs 4096 [--steps 50] [--task jump] [--robot go2] [--json]
+    python bench/speed/sim_throughput.py --num-envs 4096 --backend warp --device cuda     # MuJoCo Warp on a GPU
 
 "full" times ``env.step`` (actions -> targets, physics, state read, jump bookkeeping, rewards, terminations,
 resets, observations). "raw" times the backend alone (targets -> physics, no reads) on the env's own

@@ -1,6 +1,6 @@
 """Wall-clock and env steps of each recipe stage of a training run, from its TensorBoard events.
 
-    python bench/stage_times.py logs/jump-aliengo/<run> [<resumed run> ...] [--recipe NAME] [--md]
+    python bench/training/stage_times.py logs/jump-aliengo/<run> [<resumed run> ...] [--recipe NAME] [--md]
 
 A run resumed several times leaves one folder per piece: give them all (any order; an iteration logged twice keeps
 its last piece's value). The recipe is read from the first folder's ``config.yaml`` (task, robot, recipe name) and

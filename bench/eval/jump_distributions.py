@@ -1,6 +1,6 @@
 """Distributions of the long and turning jumps of one or more policies, from ``evaluate``'s ``eval.json`` files.
 
-    python bench/jump_distributions.py --label shipped eval/a/long/eval.json eval/a/far/eval.json \\
+    python bench/eval/jump_distributions.py --label shipped eval/a/long/eval.json eval/a/far/eval.json \\
         --label recipe eval/b/long/eval.json eval/b/far/eval.json --out docs/img/jump_distributions.png
 
 Two panels: the per-cycle forward distance of every jump on a straight forward command (v_x > 0, v_y = 0; lift-off to the next lift-off,
