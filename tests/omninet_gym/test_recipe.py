@@ -18,7 +18,6 @@ from omninet_gym.recipe import (
     shares_begun_stages,
 )
 from omninet_gym.registry import RECIPES, get_recipe
-from omninet_gym.tasks.jump.recipes import jump_stages
 
 
 def _base(recipe: Recipe):
@@ -134,12 +133,9 @@ def test_a_recipe_extended_past_an_iteration_shares_the_stages_begun_by_then():
     assert not shares_begun_stages(omni, other_start, 0)
 
 
-def test_the_jump_stages_waiting_cost_is_a_cost_and_absent_at_zero():
-    starts = dict(omni=600, progress=1100, quiet=2000, stepping=2300, tuck=2500, stand_poses=2700, stand_starts=2850)
-    assert "jump_idle" not in jump_stages(**starts)[-1].rewards  # no term at all
-    assert jump_stages(**starts, idle_cost=-2.0)[-1].rewards["jump_idle"] == -2.0
-    for robot in ("go2", "aliengo"):  # one list of stages for both robots
-        assert get_recipe("jump", robot).stages[-1].rewards.get("jump_idle") == -2.0
+def test_both_robots_share_one_list_of_stages_ending_with_the_waiting_and_fall_costs():
+    for robot in ("go2", "aliengo"):
+        last = get_recipe("jump", robot).stages[-1]
+        assert last.name == "stand_starts"
+        assert last.rewards["jump_idle"] == -2.0 and last.rewards["fall"] == -200.0  # costs, not bonuses
     assert get_recipe("jump", "go2").stages == get_recipe("jump", "aliengo").stages
-    with pytest.raises(ValueError, match="idle_cost"):
-        jump_stages(**starts, idle_cost=2.0)

@@ -27,18 +27,12 @@ heights-only commands (the authors' first curriculum stage)."""
 
 
 def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, stand_poses: int,
-                 stand_starts: int, idle_cost: float = 0.0) -> tuple[Stage, ...]:
+                 stand_starts: int) -> tuple[Stage, ...]:
     """The omnidirectional jump recipe's stages at the given start iterations (per robot).
 
     Args:
         omni, progress, quiet, stepping, tuck, stand_poses, stand_starts: each stage's first iteration.
-        idle_cost: weight of ``jump_idle`` in the ``stand_starts`` stage (<= 0; 0 leaves the term out).
     """
-    if idle_cost > 0.0:
-        raise ValueError(f"jump_stages: idle_cost must be <= 0 (a cost), got {idle_cost}")
-    idle = {"jump_idle": idle_cost} if idle_cost else {}
-    idle_why = ("; a cost on each step of a jump command that has gone 1 s without a jump (with the bonus alone a "
-                "longer stage left the robot standing through low commands)") if idle_cost else ""
     return (
         Stage("in_place", 0, warm_start=True,
               why="clone a scripted state-feedback hopper (PPO from nothing settles into standing on a CPU budget), "
@@ -65,10 +59,13 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
         Stage("stand_starts", stand_starts,
               env={"commands.stand_start_probability": 0.75, "commands.stand_starts_at_rest_only": True,
                    "terminations.episode_length_s": 6.0},
-              rewards={"jump_from_stand": 80.0, **idle},
+              rewards={"jump_from_stand": 80.0, "jump_idle": -2.0, "fall": -200.0},
               why="first jumps from a stand (they were 4-12 cm low), drawn only among starts at "
                   "rest so a stand command after a spawn keeps meaning a stand; a bonus paid by the first jump's "
-                  "apex, and 6 s episodes for 3x the spawns and so the standing starts" + idle_why),
+                  "apex, and 6 s episodes for 3x the spawns and so the standing starts; a cost on each step of a "
+                  "jump command that has gone 1 s without a jump (with the bonus alone a longer stage left the robot "
+                  "standing through low commands); a cost on falls (-4 per fall after the dt scaling: without it 2-3 "
+                  "of 130 randomised spawns tipped over in their first 0.8 s)"),
     )
 
 
