@@ -62,7 +62,7 @@ def _go2_jump(h: dict[str, Any]) -> str:
             f"turning jumps of {_span(h['yaw_25_per_cycle_deg'], '°')} per cycle at 2.5 rad/s and "
             f"{_span(h['yaw_35_per_cycle_deg'], '°')} at 3.5 rad/s, legs tucked to {h['tuck_at_066_m']} m (body frame) "
             f"at 0.66 m, a quiet stand ({_span(h['stand_std_cm'], 'cm', 1)} std), {_falls(h['falls_flat'])} trials on "
-            f"flat ground and {_falls(h['falls_rough'])} on 4 cm bumps; the paper's demo through the controller: "
+            f"flat ground and {_falls(h['falls_rough'])} on 4 and 8 cm bumps; the paper's demo through the controller: "
             f"{_falls(h['demo_falls'])} trials ({_falls(h['demo_falls_more'])} on other seeds)")
 
 

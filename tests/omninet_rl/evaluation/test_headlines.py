@@ -15,7 +15,9 @@ def test_a_page_that_disagrees_is_caught(tmp_path, monkeypatch):
     good = "* x\n  <!-- headline:go2-jump -->\n" + headlines.render("go2-jump", "  ") + "  <!-- /headline:go2-jump -->\n"
     page.write_text(good)
     assert headlines.check([page]) == []
-    page.write_text(good.replace("0 falls in 130", "1 fall in 130"))
+    wrong = good.replace("0.45–0.66 m up-jumps", "0.45–0.67 m up-jumps", 1)
+    assert wrong != good
+    page.write_text(wrong)
     assert "disagrees" in headlines.check([page])[0]
     headlines.write([page])
     assert page.read_text() == good
