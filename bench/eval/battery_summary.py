@@ -4,7 +4,8 @@
     python bench/eval/battery_summary.py eval/battery-go2 --json     # the same as JSON (keys of jump.headline.json)
     python bench/eval/battery_summary.py eval/a eval/b               # side by side
 
-Vertical success is the share of jumps whose apex is within ±4 cm of the command (``num_success / num_jumps``);
+Vertical success is the share of jumps whose apex is within ±4 cm of the command (``num_success / num_jumps``),
+so a trial that stands through its command does not lower it: ``vertical_trials_without_a_jump`` counts those;
 "per cycle" is the base displacement from one lift-off to the next, averaged over the trials; a range is the two
 commands of a pair (left / right, 0.55 / 0.60 m). A part the battery did not run is left out.
 """
@@ -62,6 +63,7 @@ def summarize(folder: Path) -> dict[str, Any]:
         c = _by_name(omni)
         ups = [c[f"up-{h}"] for h in ("0.45", "0.50", "0.55", "0.60", "0.66")]
         out["vertical_success_pct"] = [_round(_pct(u)) for u in ups]
+        out["vertical_trials_without_a_jump"] = [sum(1 for t in u["trials"] if t["num_jumps"] == 0) for u in ups]
         out["first_jump_success_055_060_066"] = [_round(_mean(c[f"up-{h}"], "first_jump_success"), 2)
                                                  for h in ("0.55", "0.60", "0.66")]
         out["forward_per_cycle_m"] = [_round(_mean(c[n], "cycle_forward_distance"), 2)
