@@ -137,5 +137,5 @@ def test_both_robots_share_one_list_of_stages_ending_with_the_waiting_and_fall_c
     for robot in ("go2", "aliengo"):
         last = get_recipe("jump", robot).stages[-1]
         assert last.name == "stand_starts"
-        assert last.rewards["jump_idle"] == -2.0 and last.rewards["fall"] == -200.0  # costs, not bonuses
+        assert last.rewards["jump_idle"] == -4.0 and last.rewards["fall"] == -200.0  # costs, not bonuses
     assert get_recipe("jump", "go2").stages == get_recipe("jump", "aliengo").stages
