@@ -65,7 +65,7 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
                   "apex, and 6 s episodes for 3x the spawns and so the standing starts; a cost on each step of a "
                   "jump command that has gone 1 s without a jump (with the bonus alone a longer stage left the robot "
                   "standing through low commands; at -2 beside the fall cost the Aliengo still stood through 0.45 m "
-                  "in 4 of 10 trials); a cost on falls (-4 per fall after the dt scaling: without it 2-3 "
+                  "in 6 of 10 trials); a cost on falls (-4 per fall after the dt scaling: without it 2-3 "
                   "of 130 randomised spawns tipped over in their first 0.8 s)"),
     )
 
