@@ -63,7 +63,8 @@ def summarize(folder: Path) -> dict[str, Any]:
         c = _by_name(omni)
         ups = [c[f"up-{h}"] for h in ("0.45", "0.50", "0.55", "0.60", "0.66")]
         out["vertical_success_pct"] = [_round(_pct(u)) for u in ups]
-        out["vertical_trials_without_a_jump"] = [sum(1 for t in u["trials"] if t["num_jumps"] == 0) for u in ups]
+        out["vertical_trials_without_a_jump"] = [sum(1 for t in u["trials"] if t["num_jumps"] == 0 and not t["fell"])
+                                              for u in ups]
         out["first_jump_success_055_060_066"] = [_round(_mean(c[f"up-{h}"], "first_jump_success"), 2)
                                                  for h in ("0.55", "0.60", "0.66")]
         out["forward_per_cycle_m"] = [_round(_mean(c[n], "cycle_forward_distance"), 2)
