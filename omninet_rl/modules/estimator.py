@@ -11,6 +11,8 @@ of the paper's ablation (Fig. 9), see :data:`OBS_VARIANTS`.
 
 from __future__ import annotations
 
+import copy
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -82,6 +84,45 @@ class HeightEstimator(nn.Sequential):
         super().__init__(*layers)
         self.input_dim = input_dim
         self.output_dim = output_dim
+
+
+class OwnHeightEstimator(nn.Module):
+    """The 10 estimates with the base height (channel 0, ``base_z``) from a network of its own.
+
+    ``main`` predicts the 10 estimates and ``height`` (the same MLP shape, one output) the base height, which
+    replaces ``main``'s channel 0. Built by :meth:`from_estimator`, the height network starts as a copy of the
+    estimator (its hidden layers and its channel-0 row), so the output is unchanged at that moment.
+
+    Shape: history [B, input_dim] -> estimates [B, 10].
+    """
+
+    def __init__(self, main: HeightEstimator, height: HeightEstimator) -> None:
+        super().__init__()
+        if height.output_dim != 1 or height.input_dim != main.input_dim:
+            raise ValueError(f"the height network must map {main.input_dim} inputs to 1 output, got "
+                             f"{height.input_dim} -> {height.output_dim}")
+        self.main = main
+        self.height = height
+        self.input_dim = main.input_dim
+        self.output_dim = main.output_dim
+
+    @staticmethod
+    def height_copy(estimator: HeightEstimator) -> HeightEstimator:
+        """A one-output copy of ``estimator``: its hidden layers, and its channel-0 row as the output layer."""
+        height = copy.deepcopy(estimator)
+        last = height[-1]
+        if not isinstance(last, nn.Linear):
+            raise TypeError(f"the estimator must end in an nn.Linear layer, got {type(last).__name__}")
+        head = nn.Linear(last.in_features, 1)
+        with torch.no_grad():
+            head.weight.copy_(last.weight[:1])
+            head.bias.copy_(last.bias[:1])
+        height[-1] = head
+        height.output_dim = 1
+        return height
+
+    def forward(self, history: torch.Tensor) -> torch.Tensor:
+        return torch.cat([self.height(history), self.main(history)[..., 1:]], dim=-1)
 
 
 def regression_loss(estimate: torch.Tensor, target: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:

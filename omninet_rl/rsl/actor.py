@@ -12,7 +12,13 @@ from rsl_rl.modules import EmpiricalNormalization
 from tensordict import TensorDict
 from torch import nn
 
-from omninet_rl.modules.estimator import NUM_ESTIMATES, HeightEstimator, compose_actor_input, regression_loss
+from omninet_rl.modules.estimator import (
+    NUM_ESTIMATES,
+    HeightEstimator,
+    OwnHeightEstimator,
+    compose_actor_input,
+    regression_loss,
+)
 from omninet_rl.modules.policy import DeployPolicy
 
 
@@ -25,6 +31,9 @@ class EstimatorActorModel(MLPModel):
     The estimator (and its history normaliser) are parameters of the actor, so the single optimizer, the
     checkpoint's ``actor_state_dict``, gradient clipping, multi-GPU broadcast/all-reduce and export cover it.
     Each forward stores the estimate in :attr:`last_estimate` for :class:`EstimatorPPO`'s regression loss.
+
+    With a height network of its own (:meth:`attach_height_network`, ``height_network=True``) the base height comes
+    from :attr:`height_estimator` (:class:`OwnHeightEstimator`) and enters the actor detached: only L_reg trains it.
     """
 
     estimate_index: torch.Tensor  # registered buffer (non-persistent), long [num_actor_estimates]
@@ -46,6 +55,7 @@ class EstimatorActorModel(MLPModel):
         obs_variant: str = "ours",
         estimator_obs_set: str = "estimator",
         estimator_target_set: str = "estimator_target",
+        height_network: bool = False,
     ) -> None:
         if estimator_obs_set not in obs_groups or estimator_target_set not in obs_groups:
             raise ValueError(f"obs_groups needs the sets {estimator_obs_set!r} and {estimator_target_set!r}")
@@ -69,6 +79,30 @@ class EstimatorActorModel(MLPModel):
         )
         self.register_buffer("estimate_index", torch.tensor(index, dtype=torch.long), persistent=False)
         self.last_estimate: torch.Tensor | None = None
+        self.height_estimator: HeightEstimator | None = None
+        """The base height's own network (None: the estimator's channel 0 is the base height, as in the paper)."""
+        if height_network:
+            self.attach_height_network()
+
+    def attach_height_network(self) -> list[nn.Parameter]:
+        """Give the base height a network of its own, a copy of the estimator (the output is unchanged now).
+
+        Returns:
+            The new parameters (for the optimizer).
+
+        Raises:
+            ValueError: the actor already has one.
+        """
+        if self.height_estimator is not None:
+            raise ValueError("the actor already has a height network of its own")
+        device = next(self.estimator.parameters()).device
+        self.height_estimator = OwnHeightEstimator.height_copy(self.estimator).to(device)
+        return list(self.height_estimator.parameters())
+
+    def estimator_parameters(self) -> list[nn.Parameter]:
+        """The estimator's parameters, the height network's after them."""
+        own = [] if self.height_estimator is None else list(self.height_estimator.parameters())
+        return [*self.estimator.parameters(), *own]
 
     def _get_latent_dim(self) -> int:
         return self.num_actor_estimates + self.obs_dim  # 10 + 46 = 56 for "ours"
@@ -87,13 +121,19 @@ class EstimatorActorModel(MLPModel):
         return torch.cat([obs[g] for g in self.target_groups], dim=-1)
 
     def estimate(self, obs: TensorDict) -> torch.Tensor:
-        """Estimator output [B, 10] for a batch of observations."""
-        return self.estimator(self.history_normalizer(self.history(obs)))
+        """Estimator output [B, 10] for a batch of observations (channel 0 from the height network, if any)."""
+        history = self.history_normalizer(self.history(obs))
+        est = self.estimator(history)
+        if self.height_estimator is None:
+            return est
+        return torch.cat([self.height_estimator(history), est[..., 1:]], dim=-1)
 
     def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state: Any = None) -> torch.Tensor:
         proprio = super().get_latent(obs, masks, hidden_state)  # o_t, normalised
         est = self.estimate(obs)
         self.last_estimate = est
+        if self.height_estimator is not None:  # the policy gradient stops at the height network's output
+            est = torch.cat([est[..., :1].detach(), est[..., 1:]], dim=-1)
         return compose_actor_input(est, proprio, self.estimate_index if self.feeds_estimate else None)
 
     def estimator_loss(self, obs: TensorDict, estimate: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
@@ -116,7 +156,8 @@ class EstimatorActorModel(MLPModel):
         return DeployPolicy(
             obs_normalizer=copy.deepcopy(self.obs_normalizer),
             history_normalizer=copy.deepcopy(self.history_normalizer),
-            estimator=copy.deepcopy(self.estimator),
+            estimator=copy.deepcopy(self.estimator if self.height_estimator is None
+                                    else OwnHeightEstimator(self.estimator, self.height_estimator)),
             actor_mlp=copy.deepcopy(self.mlp),
             output_head=head,
             estimate_index=index,

@@ -48,7 +48,8 @@ class EstimatorPPO(PPO):
 
     def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
                  fused_optimizer: bool = False, rollout_mixed_precision: bool = False,
-                 estimator_learning_rate: float | None = None, **kwargs: Any) -> None:
+                 estimator_learning_rate: float | None = None, estimator_height_network: bool = False,
+                 **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
         if kwargs.get("rnd_cfg"):
@@ -78,6 +79,8 @@ class EstimatorPPO(PPO):
         self.estimator_learning_rate: float | None = None
         """The estimator's own fixed learning rate (None: it shares the KL-adapted one)."""
         self._one_group_order: list[torch.Tensor] = []
+        if estimator_height_network:
+            self.enable_height_network()
         if estimator_learning_rate is not None:
             self.set_estimator_learning_rate(estimator_learning_rate)
 
@@ -133,7 +136,7 @@ class EstimatorPPO(PPO):
             self.estimator_learning_rate = None
             return
         if not split:
-            ids = {id(p) for p in self.actor.estimator.parameters()}
+            ids = {id(p) for p in self.actor.estimator_parameters()}
             params = [p for p in groups[0]["params"] if id(p) in ids]
             if len(groups) != 1 or len(params) != len(ids):
                 raise ValueError("the optimizer's parameter groups do not hold the estimator as expected")
@@ -145,8 +148,28 @@ class EstimatorPPO(PPO):
                 g["lr"] = float(lr)
         self.estimator_learning_rate = float(lr)
 
+    def enable_height_network(self) -> bool:
+        """Give the base height a network of its own (``EstimatorActorModel.attach_height_network``), trained by
+        the estimator's optimizer group; a no-op where the actor has one. Returns whether one was attached.
+
+        The new parameters go last into the group that holds the estimator, so a checkpoint's optimizer state
+        lines up whenever the network is attached (at a stage start, or before loading that checkpoint).
+        """
+        if self.actor.height_estimator is not None:
+            return False
+        params = self.actor.attach_height_network()
+        groups = self.optimizer.param_groups
+        target = next((g for g in groups if g.get("name") == ESTIMATOR_GROUP), groups[0])
+        target["params"].extend(params)
+        if self._one_group_order:
+            self._one_group_order.extend(params)
+        return True
+
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
-        """rsl-rl's ``load``; an optimizer state saved with the estimator's own group gets that group first."""
+        """rsl-rl's ``load``; an optimizer state saved with the estimator's own group gets that group first, and
+        a checkpoint whose actor has a height network of its own gets one attached first."""
+        if any(k.startswith("height_estimator.") for k in loaded_dict.get("actor_state_dict", {})):
+            self.enable_height_network()
         saved = loaded_dict.get("optimizer_state_dict")
         if saved is not None and (load_cfg is None or load_cfg.get("optimizer")):
             est = [g for g in saved["param_groups"] if g.get("name") == ESTIMATOR_GROUP]

@@ -189,6 +189,8 @@ class OmniNetRunner(OnPolicyRunner):
 
     def save(self, path: str, infos: dict | None = None) -> None:
         """Atomic checkpoint (+ metadata), upload if W&B, then export next to it."""
+        if self.alg.actor.height_estimator is not None:  # the env-free rebuild (build_actor) needs to know
+            self.metadata["actor_cfg"]["height_network"] = True
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
         saved["infos"] = infos

@@ -261,6 +261,11 @@ def init_from_onnx(runner: Any, path: str | os.PathLike, std: float, learning_ra
     state = deploy_state(path, policy_dim, history_dim, float(actor.obs_normalizer.eps))
     deploy_names = {"estimator.": actor.estimator, "actor_mlp.": actor.mlp, "obs_normalizer.": actor.obs_normalizer,
                     "history_normalizer.": actor.history_normalizer}
+    if any(k.startswith("estimator.height.") for k in state):  # an export whose base height has its own network
+        runner.alg.enable_height_network()
+        del deploy_names["estimator."]
+        deploy_names = {"estimator.main.": actor.estimator, "estimator.height.": actor.height_estimator,
+                        **deploy_names}
     with torch.no_grad():
         for prefix, module in deploy_names.items():
             sub = {k[len(prefix):]: v for k, v in state.items() if k.startswith(prefix)}

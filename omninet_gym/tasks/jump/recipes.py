@@ -77,8 +77,9 @@ ATHLETIC_COMMAND_RANGES: dict[str, object] = {
 """Command ranges past the paper's jumps (long jumps, half-turn jumps)."""
 
 
-def athletic_stages(far: int, estimator: int) -> tuple[Stage, ...]:
-    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps, then a faster estimator."""
+def athletic_stages(far: int, estimator: int, height: int) -> tuple[Stage, ...]:
+    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps, a faster estimator, then
+    the base height from a network of its own."""
     return (
         Stage("far", far, env=ATHLETIC_COMMAND_RANGES, takeoff_assist=TakeoffAssist(0.3, 200),
               why="v_x to 3 m/s and yaw rates to 6 rad/s (at the omni stage's tops the jumps gave 0.9 m and "
@@ -87,6 +88,11 @@ def athletic_stages(far: int, estimator: int) -> tuple[Stage, ...]:
               why="the estimator at its own fixed learning rate: the shared KL-adapted rate falls to ~2e-5, too "
                   "slow to follow flights the policy changes (flight RMSE 2.4-3.5 cm), and the policy adapts to it "
                   "as it trains, unlike a refit with the policy frozen"),
+        Stage("own_height", height, algorithm={"estimator_height_network": True},
+              why="the base height from a network of its own (a copy of the estimator), read detached so that only "
+                  "L_reg trains it: through the hidden layers it shares with the other nine outputs the policy "
+                  "gradient kept the flight RMSE at 1.9-3.6 cm; the whole estimate detached met 2 cm but lost the "
+                  "first jumps from a stand, which the other nine carry (departs from the paper's Sec. II-B-3)"),
     )
 
 

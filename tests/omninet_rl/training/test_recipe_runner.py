@@ -57,6 +57,9 @@ def test_every_declared_recipe_runs_stage_by_stage(key, tmp_path, one_thread):
     assert Recipe.from_dict(ckpt["omninet"][RECIPE_KEY]) == recipe
     assert runner.alg.entropy_coef == recipe.algorithm_at(recipe.total).get("entropy_coef", 0.01)
     assert runner.alg.estimator_learning_rate == recipe.algorithm_at(recipe.total).get("estimator_learning_rate")
+    own_height = bool(recipe.algorithm_at(recipe.total).get("estimator_height_network"))
+    assert (runner.alg.actor.height_estimator is not None) == own_height
+    assert ckpt["omninet"]["actor_cfg"].get("height_network", False) == own_height
 
 
 def test_a_resume_in_the_middle_continues_the_recipe(tmp_path, one_thread):

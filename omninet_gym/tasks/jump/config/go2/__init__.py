@@ -32,8 +32,8 @@ GO2_JUMP = Recipe(
 """``python train.py --task jump --robot go2``: the default recipe."""
 
 GO2_JUMP_ATHLETIC = Recipe(
-    name="athletic", task="jump", robot="go2", total=3550, env_options=JUMP_OPTIONS,
-    stages=(*GO2_JUMP.stages, *athletic_stages(far=3150, estimator=3350)),
+    name="athletic", task="jump", robot="go2", total=3750, env_options=JUMP_OPTIONS,
+    stages=(*GO2_JUMP.stages, *athletic_stages(far=3150, estimator=3350, height=3550)),
     why="the default recipe, then long and half-turn jumps past the paper's")
 """``--recipe athletic``: the default recipe's stages, then the stages past the paper (a run of the default recipe
 continues into them with ``--resume <its checkpoint> --recipe athletic``)."""
