@@ -85,6 +85,7 @@ def network_info(model: DeployPolicy, metadata: dict, iteration: int | None, che
         "estimate_terms": {k: list(v) for k, v in ESTIMATE_TERMS.items()},
         "actor_hidden_dims": actor_cfg.get("hidden_dims"),
         "estimator_hidden_dims": actor_cfg.get("estimator_hidden_dims"),
+        "height_network": bool(actor_cfg.get("height_network", False)),
         "iteration": iteration,
         "checkpoint": checkpoint,
         "robot": metadata.get("robot"),

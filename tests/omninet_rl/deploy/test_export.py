@@ -89,7 +89,7 @@ def test_deployment_json(exported):
     net = info["network"]
     assert net["inputs"] == {"policy": [-1, 46], "history": [-1, 920]}
     assert net["outputs"] == {"actions": [-1, 12], "estimates": [-1, 10]}
-    assert net["checkpoint"] == "model_0.pt" and net["onnx_opset"] == 18
+    assert net["checkpoint"] == "model_0.pt" and net["onnx_opset"] == 18 and net["height_network"] is False
     variant = runner.train_cfg.obs_variant
     assert net["obs_variant"] == variant
     assert net["actor_input"][-1] == "policy" and len(net["actor_input"]) == (11 if variant == "ours" else 1)
