@@ -1,6 +1,6 @@
 """How well the jump policy's height estimator could fit its own data: an offline refit on recorded rollouts.
 
-    python bench/training/estimator_offline.py --checkpoint checkpoints/go2_jump_athletic_s1.pt
+    python bench/training/estimator_offline.py --checkpoint checkpoints/go2_jump_athletic_s1_3549.pt
     python bench/training/estimator_offline.py --checkpoint <run>/model_3549.pt --lr 1e-3 --steps 2000 --json out.json
 
 Runs the policy (the evaluation's env: domain randomisation on, the authors' terminations, the estimate's (x, y)
