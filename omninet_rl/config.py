@@ -79,9 +79,10 @@ class AlgorithmCfg:
     estimator_learning_rate: float | None = None
     """The estimator's own fixed Adam learning rate; None (the paper): it shares the KL-adapted rate."""
     estimator_height_network: bool = False
-    """The base height (``base_z``) from a network of its own, a copy of the estimator when it is attached, trained
-    on L_reg alone: the actor reads it detached (False, the paper: the estimator's channel 0, with the policy
-    gradient). Once attached it stays."""
+    """The base height (``base_z``) from a network of its own, a copy of the estimator when it is attached (at a
+    recipe stage's start, or set here: at the first rollout step, after any checkpoint is loaded), trained on L_reg
+    alone: the actor reads it detached (False, the paper: the estimator's channel 0, with the policy gradient).
+    Once attached it stays."""
     max_grad_norm: float = 1.0
     """Gradient-norm clip, applied to actor+estimator and to the critic separately (rsl-rl 5.5.1)."""
     schedule: str = "adaptive"

@@ -24,7 +24,7 @@ from typing import Any
 import torch
 
 from omninet_rl.checkpoints import atomic_write
-from omninet_rl.modules.estimator import ESTIMATE_NAMES, ESTIMATE_TERMS
+from omninet_rl.modules.estimator import ESTIMATE_NAMES, ESTIMATE_TERMS, OwnHeightEstimator
 from omninet_rl.modules.policy import DeployPolicy
 
 ONNX_OPSET = 18
@@ -85,7 +85,7 @@ def network_info(model: DeployPolicy, metadata: dict, iteration: int | None, che
         "estimate_terms": {k: list(v) for k, v in ESTIMATE_TERMS.items()},
         "actor_hidden_dims": actor_cfg.get("hidden_dims"),
         "estimator_hidden_dims": actor_cfg.get("estimator_hidden_dims"),
-        "height_network": bool(actor_cfg.get("height_network", False)),
+        "height_network": isinstance(model.estimator, OwnHeightEstimator),
         "iteration": iteration,
         "checkpoint": checkpoint,
         "robot": metadata.get("robot"),

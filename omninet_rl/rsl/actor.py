@@ -81,7 +81,8 @@ class EstimatorActorModel(MLPModel):
         self.last_estimate: torch.Tensor | None = None
         self.height_estimator: HeightEstimator | None = None
         """The base height's own network (None: the estimator's channel 0 is the base height, as in the paper)."""
-        if height_network:
+        if height_network:  # the env-free rebuild of a checkpoint that has one (no optimizer: in training it is
+            # attached through EstimatorPPO.enable_height_network, which puts its parameters last in the optimizer)
             self.attach_height_network()
 
     def attach_height_network(self) -> list[nn.Parameter]:

@@ -79,13 +79,16 @@ class EstimatorPPO(PPO):
         self.estimator_learning_rate: float | None = None
         """The estimator's own fixed learning rate (None: it shares the KL-adapted one)."""
         self._one_group_order: list[torch.Tensor] = []
-        if estimator_height_network:
-            self.enable_height_network()
+        self.height_network_pending = bool(estimator_height_network)
+        """Attach the base height's own network before the first rollout step, i.e. after a checkpoint or an
+        export is loaded, so it starts as a copy of the loaded estimator (a loaded one that has it is kept)."""
         if estimator_learning_rate is not None:
             self.set_estimator_learning_rate(estimator_learning_rate)
 
     def act(self, obs: Any) -> torch.Tensor:
         """rsl-rl's ``act``, under bf16 autocast with ``rollout_mixed_precision`` (what it stores is fp32)."""
+        if self.height_network_pending:
+            self.enable_height_network()
         if not self.rollout_mixed_precision:
             return super().act(obs)
         with torch.amp.autocast(device_type=torch.device(self.device).type, dtype=torch.bfloat16):  # type: ignore[attr-defined]
@@ -155,9 +158,11 @@ class EstimatorPPO(PPO):
         The new parameters go last into the group that holds the estimator, so a checkpoint's optimizer state
         lines up whenever the network is attached (at a stage start, or before loading that checkpoint).
         """
+        self.height_network_pending = False
         if self.actor.height_estimator is not None:
             return False
-        params = self.actor.attach_height_network()
+        with torch.inference_mode(False):  # also from act(), which the rollout runs in inference mode
+            params = self.actor.attach_height_network()
         groups = self.optimizer.param_groups
         target = next((g for g in groups if g.get("name") == ESTIMATOR_GROUP), groups[0])
         target["params"].extend(params)

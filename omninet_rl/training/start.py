@@ -252,6 +252,21 @@ def deploy_state(path: str | os.PathLike, policy_dim: int, history_dim: int, eps
     return state
 
 
+def _undo_merged_initializers(state: dict[str, torch.Tensor], main: str, main_net: torch.nn.Module, height: str,
+                              height_net: torch.nn.Module) -> None:
+    """Restore tensors that the ONNX optimiser merged because they were identical: a height network exported while
+    it was still the estimator's copy shares its hidden layers' values with the estimator, and one name is kept."""
+    main_shapes = {k: v.shape for k, v in main_net.state_dict().items()}
+    for name, ref in height_net.state_dict().items():
+        if main_shapes.get(name) != ref.shape:
+            continue
+        a, b = main + name, height + name
+        if b not in state and a in state:
+            state[b] = state[a]
+        elif a not in state and b in state:
+            state[a] = state[b]
+
+
 def init_from_onnx(runner: Any, path: str | os.PathLike, std: float, learning_rate: float, atol: float = 1e-4) -> dict:
     """Load an ONNX export's actor + estimator into ``runner``'s actor, set the policy std and PPO learning rate,
     and check the actor against onnxruntime on random inputs; returns a summary."""
@@ -263,9 +278,11 @@ def init_from_onnx(runner: Any, path: str | os.PathLike, std: float, learning_ra
                     "history_normalizer.": actor.history_normalizer}
     if any(k.startswith("estimator.height.") for k in state):  # an export whose base height has its own network
         runner.alg.enable_height_network()
+        assert actor.height_estimator is not None
         del deploy_names["estimator."]
         deploy_names = {"estimator.main.": actor.estimator, "estimator.height.": actor.height_estimator,
                         **deploy_names}
+        _undo_merged_initializers(state, "estimator.main.", actor.estimator, "estimator.height.", actor.height_estimator)
     with torch.no_grad():
         for prefix, module in deploy_names.items():
             sub = {k[len(prefix):]: v for k, v in state.items() if k.startswith(prefix)}
