@@ -121,8 +121,13 @@ class OwnHeightEstimator(nn.Module):
         height.output_dim = 1
         return height
 
+    @staticmethod
+    def combine(height: torch.Tensor, estimates: torch.Tensor) -> torch.Tensor:
+        """The 10 estimates with channel 0 taken from ``height`` [B, 1]."""
+        return torch.cat([height, estimates[..., 1:]], dim=-1)
+
     def forward(self, history: torch.Tensor) -> torch.Tensor:
-        return torch.cat([self.height(history), self.main(history)[..., 1:]], dim=-1)
+        return self.combine(self.height(history), self.main(history))
 
 
 def regression_loss(estimate: torch.Tensor, target: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:

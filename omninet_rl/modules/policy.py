@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, cast
 import torch
 from torch import nn
 
-from omninet_rl.modules.estimator import OwnHeightEstimator, compose_actor_input
+from omninet_rl.modules.estimator import compose_actor_input
 
 
 def _in_features(net: nn.Sequential, name: str) -> int:
@@ -44,8 +44,8 @@ class DeployPolicy(nn.Module):
         self.use_estimate = len(estimate_index) > 0
         self.register_buffer("estimate_index", torch.tensor(estimate_index, dtype=torch.long))
         self.policy_dim = _in_features(actor_mlp, "actor_mlp") - len(estimate_index)
-        self.history_dim = (int(estimator.input_dim) if isinstance(estimator, OwnHeightEstimator)
-                            else _in_features(cast(nn.Sequential, estimator), "estimator"))
+        dim = getattr(estimator, "input_dim", None)  # HeightEstimator and OwnHeightEstimator carry it
+        self.history_dim = int(dim) if dim is not None else _in_features(cast(nn.Sequential, estimator), "estimator")
 
     def forward(self, policy: torch.Tensor, history: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         estimates = self.estimator(self.history_normalizer(history))

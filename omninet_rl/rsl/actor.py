@@ -127,7 +127,7 @@ class EstimatorActorModel(MLPModel):
         est = self.estimator(history)
         if self.height_estimator is None:
             return est
-        return torch.cat([self.height_estimator(history), est[..., 1:]], dim=-1)
+        return OwnHeightEstimator.combine(self.height_estimator(history), est)
 
     def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state: Any = None) -> torch.Tensor:
         proprio = super().get_latent(obs, masks, hidden_state)  # o_t, normalised
