@@ -35,6 +35,9 @@ class SimCfg:
     """Solver tolerance; Newton exits after 2.5-4 iterations at this value."""
     nthread: int = 0
     """Physics threads; 0 = all CPUs this process may use (``os.sched_getaffinity``)."""
+    warp_nconmax: int = 24
+    """``backend="warp"`` only: contacts per world in the shared contact pool (worlds may exceed it while the pool
+    holds); raise it when the backend warns that the pool overflowed."""
 
 
 @dataclass

@@ -73,7 +73,8 @@ class OmniJumpEnv(gym.Env):
 
         model = self._load_model()
         self.terrain = prepare_terrain(model, cfg.terrain, self.device)
-        self.backend = make_backend(cfg.backend, model, num_envs, self.device, cfg.sim.nthread)
+        self.backend = make_backend(cfg.backend, model, num_envs, self.device, cfg.sim.nthread,
+                                    nconmax=cfg.sim.warp_nconmax)
         self.model = model
         self.motor_limits = motor_limits(model)
         """Stall torque and no-load speed per joint (``omninet_gym.sim.motors``)."""

@@ -13,9 +13,11 @@ BACKENDS: tuple[str, ...] = ("cpu", "warp")
 
 
 def make_backend(
-    name: str, model: mujoco.MjModel, num_envs: int, device: torch.device | str = "cpu", nthread: int = 0
+    name: str, model: mujoco.MjModel, num_envs: int, device: torch.device | str = "cpu", nthread: int = 0,
+    nconmax: int = 24,
 ) -> SimBackend:
-    """Build a backend by name: ``cpu`` (MuJoCo batch, native threads) or ``warp`` (MuJoCo Warp)."""
+    """Build a backend by name: ``cpu`` (MuJoCo batch, native threads) or ``warp`` (MuJoCo Warp; ``nconmax``:
+    contacts per world in its shared pool, ignored by ``cpu``)."""
     if name == "cpu":
         return CpuBackend(model, num_envs, device=device, nthread=nthread)
     if name == "warp":
@@ -24,7 +26,7 @@ def make_backend(
         except ImportError as e:  # mujoco-warp / warp-lang are an optional extra
             raise ImportError(f"backend='warp' needs MuJoCo Warp ({e}): pip install omninet[warp]") from e
 
-        return WarpBackend(model, num_envs, device=device, nthread=nthread)
+        return WarpBackend(model, num_envs, device=device, nthread=nthread, nconmax=nconmax)
     raise ValueError(f"unknown backend {name!r}; valid backends: {list(BACKENDS)}")
 
 

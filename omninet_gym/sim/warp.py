@@ -79,6 +79,8 @@ class WarpBackend(SimBackend):
         ``max_contacts_per_world`` sizes the per-world constraint rows (``njmax``); ``use_graph``: capture CUDA
         graphs (default: on CUDA). ``nthread`` is ignored (Warp's CPU device runs kernels on one thread)."""
         del nthread
+        if int(nconmax) < 1:
+            raise ValueError(f"nconmax must be a positive number of contacts per world, got {nconmax}")
         self.model = model
         self.num_envs = int(num_envs)
         self.device = torch.device(device)
@@ -198,7 +200,7 @@ class WarpBackend(SimBackend):
         if self._steps % _OVERFLOW_CHECK_EVERY == 0 and bool(self._pool_overflow):
             warnings.warn(
                 f"MuJoCo Warp contact pool overflowed (nconmax={self._d.naconmax // self.num_envs} per world): "
-                "contacts were dropped; build the backend with a larger nconmax",
+                "contacts were dropped; raise EnvCfg.sim.warp_nconmax (--env.sim.warp_nconmax N)",
                 RuntimeWarning,
                 stacklevel=2,
             )

@@ -67,7 +67,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
                    "checkpoint (default: from the preset, paper 5000, cpu 1500)")
     p.add_argument("--device", default=None,
                    help="cpu | cuda | cuda:<i> for env and learner (default: cuda if available, else cpu); "
-                   "under torchrun it must be cuda and becomes cuda:<LOCAL_RANK>")
+                   "under torchrun cuda becomes cuda:<LOCAL_RANK> (NCCL); cpu runs every rank on the CPU (gloo)")
     p.add_argument("--seed", type=int, default=None, metavar="S", help="base seed (default 1); rank r uses S+r")
     p.add_argument("--resume", default=None, metavar="PATH|latest",
                    help="continue from a checkpoint file, a run folder (its last checkpoint) or 'latest' (the newest "
@@ -86,7 +86,8 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     p.add_argument("--recipe", default=None, metavar="NAME",
                    help="training recipe (omninet_gym.tasks.<task>.config.<robot>): the stages the run goes through, "
                         "from nothing to the exported policy. Jump: omni (default; the omnidirectional, "
-                        "height-commanded jump) or paper (Table I, one stage); none: the preset alone. "
+                        "height-commanded jump), athletic (Go2: omni, then long and half-turn jumps) or paper (Table I, one "
+                        "stage); none: the preset alone. "
                         "The trot task has no recipe")
     p.add_argument("--rewards", default=None, choices=list(REWARD_PRESETS), metavar="PRESET",
                    help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks.presets; default: "

@@ -148,3 +148,18 @@ def test_env_resets_diverged_world(envs):
     assert terminated[0] and reward[0] == 0 and warp.num_divergences == n0 + 1
     assert all(torch.isfinite(v).all() for v in obs.values())
     assert torch.isfinite(warp.backend.state().qpos).all()
+
+
+def test_contact_pool_size_from_the_env_config():
+    """``EnvCfg.sim.warp_nconmax`` sizes the Warp backend's shared contact pool; a non-positive size is refused."""
+    from omninet_gym.factory import make_env_cfg
+
+    cfg = make_env_cfg("jump", "go2", backend="warp")
+    cfg.sim.warp_nconmax = 32
+    env = make_env("jump", "go2", num_envs=2, cfg=cfg, seed=0)
+    assert isinstance(env.backend, WarpBackend)
+    assert env.backend._d.naconmax == 2 * 32
+    env.close()
+    cfg.sim.warp_nconmax = 0
+    with pytest.raises(ValueError, match="nconmax"):
+        make_env("jump", "go2", num_envs=2, cfg=cfg, seed=0)
