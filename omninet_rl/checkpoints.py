@@ -201,6 +201,17 @@ def resolve_checkpoint(resume: str, experiment_dir: str | os.PathLike) -> Path:
     return path
 
 
+def checkpoint_run_name(path: str | os.PathLike) -> str:
+    """The run name (``TrainCfg.run_name``) a checkpoint's run was started with; "" when it had none.
+
+    Raises:
+        CheckpointError: the file is not a readable omninet checkpoint.
+    """
+    train_cfg = read_checkpoint(path)[CHECKPOINT_KEY].get("train_cfg") or {}
+    name = train_cfg.get("run_name") or ""
+    return name if isinstance(name, str) else ""
+
+
 def to_plain(x: Any) -> Any:
     """Recursively convert dataclasses, tuples, paths, devices and tensors to JSON/YAML-safe values."""
     if dataclasses.is_dataclass(x) and not isinstance(x, type):

@@ -31,7 +31,13 @@ from typing import Any
 import torch
 import yaml
 
-from omninet_rl.checkpoints import CheckpointError, atomic_write, remove_stale_temp_files, resolve_checkpoint
+from omninet_rl.checkpoints import (
+    CheckpointError,
+    atomic_write,
+    checkpoint_run_name,
+    remove_stale_temp_files,
+    resolve_checkpoint,
+)
 from omninet_rl.cli.train_args import parse_args, resolve_cfg
 from omninet_rl.config import TrainCfg
 from omninet_rl.rsl import OmniNetRunner
@@ -71,6 +77,8 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     if args.resume:
         try:
             resume = resolve_checkpoint(args.resume, experiment_dir(log_root, cfg.task, cfg.robot))
+            if not args.run_name:  # the resumed piece keeps the run's name: <timestamp>_<name> again
+                cfg.run_name = checkpoint_run_name(resume)
         except CheckpointError as e:
             raise SystemExit(f"error: --resume {args.resume}: {e}") from None
         remove_stale_temp_files(resume.parent)  # what a killed save left behind

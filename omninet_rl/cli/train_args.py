@@ -75,7 +75,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
                    "continues at the next iteration, in a new run folder")
     p.add_argument("--save-interval", type=_positive_int, default=None, metavar="K",
                    help="checkpoint (and export) every K iterations (default: from the preset, 50; 25 with a recipe)")
-    p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME>")
+    p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME> (with --resume: the resumed run's name unless given)")
     p.add_argument("--logger", choices=LOGGERS, default="tensorboard",
                    help="tensorboard (default) or wandb (needs `pip install wandb`; project from WANDB_PROJECT, "
                    "default 'omninet')")

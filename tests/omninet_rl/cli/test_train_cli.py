@@ -132,6 +132,7 @@ def test_run_then_resume_latest(train, tmp_path, one_thread):
     with contextlib.redirect_stdout(io.StringIO()) as out:
         run2 = train.main([*argv, "--resume", "latest"], log_root=tmp_path, env_factory=factory)
     assert run2 is not None and run2 != run1
+    assert run2.name.endswith("_first")  # the resumed piece keeps the run's name
     assert "Learning iteration 1/2" in out.getvalue() and "resumed from" in out.getvalue()
     assert [p.name for p in list_checkpoints(run2)] == ["model_1.pt"]  # the iteration after run1's model_0
     assert read_checkpoint(run2 / "model_1.pt")["iter"] == 1
@@ -144,6 +145,11 @@ def test_run_then_resume_latest(train, tmp_path, one_thread):
     per_run = 1 * 5 * 4  # iterations x epochs x mini-batches
     assert adam_steps(run1 / "model_0.pt") == per_run and adam_steps(run2 / "model_1.pt") == 2 * per_run
     assert json.loads((run2 / "exported" / "policy.json").read_text())["network"]["iteration"] == 1
+
+    with contextlib.redirect_stdout(io.StringIO()):  # a name given with --resume wins
+        run3 = train.main([*argv, "--resume", str(run2), "--run-name", "second"], log_root=tmp_path,
+                          env_factory=factory)
+    assert run3 is not None and run3.name.endswith("_second")
 
 
 def test_a_chain_preset_resumes_to_its_end(train, tmp_path, one_thread, monkeypatch):
