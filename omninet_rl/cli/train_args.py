@@ -75,7 +75,9 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
                    "continues at the next iteration, in a new run folder")
     p.add_argument("--save-interval", type=_positive_int, default=None, metavar="K",
                    help="checkpoint (and export) every K iterations (default: from the preset, 50; 25 with a recipe)")
-    p.add_argument("--run-name", default="", metavar="NAME", help="suffix of the run folder <timestamp>_<NAME> (with --resume: the resumed run's name unless given)")
+    p.add_argument("--run-name", default="", metavar="NAME",
+                   help="suffix of the run folder <timestamp>_<NAME> (with --resume: the resumed run's name unless "
+                   "given)")
     p.add_argument("--logger", choices=LOGGERS, default="tensorboard",
                    help="tensorboard (default) or wandb (needs `pip install wandb`; project from WANDB_PROJECT, "
                    "default 'omninet')")
@@ -86,9 +88,8 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     p.add_argument("--recipe", default=None, metavar="NAME",
                    help="training recipe (omninet_gym.tasks.<task>.config.<robot>): the stages the run goes through, "
                         "from nothing to the exported policy. Jump: omni (default; the omnidirectional, "
-                        "height-commanded jump), athletic (Go2: omni, then long and half-turn jumps) or paper (Table I, one "
-                        "stage); none: the preset alone. "
-                        "The trot task has no recipe")
+                        "height-commanded jump), athletic (Go2: omni, then long and half-turn jumps) or paper "
+                        "(Table I, one stage); none: the preset alone. The trot task has no recipe")
     p.add_argument("--rewards", default=None, choices=list(REWARD_PRESETS), metavar="PRESET",
                    help="env reward preset: " + ", ".join(REWARD_PRESETS) + " (omninet_gym.tasks.presets; default: "
                         "paper for jump, trot for trot; the shipped jump policies use flight_authors)")
