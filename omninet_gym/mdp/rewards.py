@@ -147,6 +147,14 @@ def stand_quiet(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
     return (lifted + env.state.base_lin_vel_w[:, 2] ** 2) * stand
 
 
+def stand_height(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
+    """(z - h*)^2 on stand commands only, h* the stand command's height (``CommandsCfg.stand_height``; shaping option,
+    not in Table I). ``stand_quiet`` is as low in a still crouch as in the stance, and ``height_tracking`` is paid on
+    jump commands only, so without this term nothing pays the stance height on a stand command."""
+    stand = ~env.commands.is_jump & (env.commands.command[:, :3].abs().sum(dim=1) < min_command)
+    return (env.state.base_height - env.commands.command[:, 3]) ** 2 * stand
+
+
 def flight_tuck(env: OmniJumpEnv, untucked: float = -0.30, tucked: float = -0.15) -> torch.Tensor:
     """On the touch-down of a successful jump: the share of the way from ``untucked`` to ``tucked`` [m] that the
     flight's highest mean foot height in the body frame reached, in [0, 1] (shaping option, not in Table I). Paid

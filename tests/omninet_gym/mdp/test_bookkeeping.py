@@ -260,6 +260,18 @@ def test_stand_quiet_counts_lifted_feet_and_bobbing_on_stand_commands_only():
     assert R.stand_quiet(env).tolist() == pytest.approx([0.25 + 0.25, 0.0, 0.0])
 
 
+def test_stand_height_is_the_squared_stance_error_on_stand_commands_only():
+    from omninet_gym.mdp import rewards as R
+
+    env = make_env("jump", "go2", num_envs=3)
+    env.reset()
+    env.commands.command[:] = torch.tensor([[0.0, 0.0, 0.0, 0.32], [0.0, 0.0, 0.0, 0.55], [0.5, 0.0, 0.0, 0.32]])
+    env.state.base_height[:] = 0.20  # a crouch
+    assert R.stand_height(env).tolist() == pytest.approx([0.12 ** 2, 0.0, 0.0], abs=1e-6)
+    env.state.base_height[:] = 0.32
+    assert R.stand_height(env).tolist() == pytest.approx([0.0, 0.0, 0.0], abs=1e-6)
+
+
 def test_stand_starts_stand_then_jump():
     """With stand_start_probability 1 every episode begins with a stand command (v = 0, yaw = 0, the stand height)
     held for its stand_start_s draw, then gets a jump command (never another stand); a set command cancels it."""
