@@ -139,10 +139,15 @@ def stand_still(env: OmniJumpEnv) -> torch.Tensor:
     return (env.state.joint_pos - env.default_joint_pos).abs().sum(dim=1) * idle
 
 
+def _stand_command(env: OmniJumpEnv, min_command: float) -> torch.Tensor:
+    """(N,) bool: a stand command (no jump, no motion commanded)."""
+    return ~env.commands.is_jump & (env.commands.command[:, :3].abs().sum(dim=1) < min_command)
+
+
 def stand_quiet(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
     """Share of feet off the ground plus v_z^2, on stand commands only (no jump, no motion commanded): a jump
     policy's stand command is otherwise free to bob and step (shaping option, not in Table I)."""
-    stand = ~env.commands.is_jump & (env.commands.command[:, :3].abs().sum(dim=1) < min_command)
+    stand = _stand_command(env, min_command)
     lifted = 1.0 - env.jump.contact.float().mean(dim=1)
     return (lifted + env.state.base_lin_vel_w[:, 2] ** 2) * stand
 
@@ -151,7 +156,7 @@ def stand_height(env: OmniJumpEnv, min_command: float = 0.1) -> torch.Tensor:
     """(z - h*)^2 on stand commands only, h* the stand command's height (``CommandsCfg.stand_height``; shaping option,
     not in Table I). ``stand_quiet`` is as low in a still crouch as in the stance, and ``height_tracking`` is paid on
     jump commands only, so without this term nothing pays the stance height on a stand command."""
-    stand = ~env.commands.is_jump & (env.commands.command[:, :3].abs().sum(dim=1) < min_command)
+    stand = _stand_command(env, min_command)
     return (env.state.base_height - env.commands.command[:, 3]) ** 2 * stand
 
 
