@@ -263,13 +263,15 @@ def test_stand_quiet_counts_lifted_feet_and_bobbing_on_stand_commands_only():
 def test_stand_height_is_the_squared_stance_error_on_stand_commands_only():
     from omninet_gym.mdp import rewards as R
 
-    env = make_env("jump", "go2", num_envs=3)
+    env = make_env("jump", "go2", num_envs=4)
     env.reset()
-    env.commands.command[:] = torch.tensor([[0.0, 0.0, 0.0, 0.32], [0.0, 0.0, 0.0, 0.55], [0.5, 0.0, 0.0, 0.32]])
+    # stand at 0.32 m, a jump, a motion command, a stand at 0.28 m (the target is the command's height)
+    env.commands.command[:] = torch.tensor([[0.0, 0.0, 0.0, 0.32], [0.0, 0.0, 0.0, 0.55], [0.5, 0.0, 0.0, 0.32],
+                                            [0.0, 0.0, 0.0, 0.28]])
     env.state.base_height[:] = 0.20  # a crouch
-    assert R.stand_height(env).tolist() == pytest.approx([0.12 ** 2, 0.0, 0.0], abs=1e-6)
+    assert R.stand_height(env).tolist() == pytest.approx([0.12 ** 2, 0.0, 0.0, 0.08 ** 2], abs=1e-6)
     env.state.base_height[:] = 0.32
-    assert R.stand_height(env).tolist() == pytest.approx([0.0, 0.0, 0.0], abs=1e-6)
+    assert R.stand_height(env).tolist() == pytest.approx([0.0, 0.0, 0.0, 0.04 ** 2], abs=1e-6)
 
 
 def test_stand_starts_stand_then_jump():
