@@ -54,14 +54,11 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
         Stage("tuck", tuck, rewards={"flight_tuck": 20.0},
               why="a per-jump tuck bonus on the feet's body-frame height: Table I's aerial / pre-landing IK pose "
                   "terms did not make the legs tuck at any weight that kept the policy jumping"),
-        Stage("stand_poses", stand_poses,
-              env={"randomization.stand_pose_start_fraction": 0.5, "commands.height": (0.40, 0.70)},
+        Stage("stand_poses", stand_poses, env={"randomization.stand_pose_start_fraction": 0.5},
               rewards={"stand_height": -100.0},
               why="half of the episodes start at rest in the stand, where every user's robot starts; a cost on the "
                   "stance height's error on stand commands (a still crouch is as quiet as the stance: one run of "
-                  "three sank to a 0.20 m base on stand commands from quiet_stand on and kept it); jump heights "
-                  "from 0.40 m, so the lowest evaluated command (0.45 m) is no longer the range's edge, where the "
-                  "policy's stand and jump meet (at the edge one run stood through 0.45 m in 16 of 30 trials)"),
+                  "three sank to a 0.20 m base on stand commands from quiet_stand on and kept it)"),
         Stage("stand_starts", stand_starts,
               env={"commands.stand_start_probability": 0.75, "commands.stand_starts_at_rest_only": True,
                    "terminations.episode_length_s": 6.0},
