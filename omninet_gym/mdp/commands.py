@@ -27,8 +27,6 @@ class CommandManager:
         if not 0.0 <= cfg.stand_start_probability <= 1.0 or not 0.0 <= lo <= hi:
             raise ValueError("commands: stand_start_probability must be in [0, 1] and stand_start_s a range "
                              f"0 <= lo <= hi [s], got {cfg.stand_start_probability} and {cfg.stand_start_s}")
-        if not 0.0 <= cfg.stand_start_in_place <= 1.0:
-            raise ValueError(f"commands: stand_start_in_place must be in [0, 1], got {cfg.stand_start_in_place}")
         sh = cfg.stand_start_height
         if sh is not None and not (len(sh) == 2 and cfg.jump_min_height <= sh[0] <= sh[1]):
             raise ValueError("commands: stand_start_height must be a range jump_min_height <= lo <= hi [m] "
@@ -119,9 +117,6 @@ class CommandManager:
         ids = ends.nonzero().squeeze(-1)
         if ids.numel():
             self.resample(ids, allow_stand=False, height=self.cfg.stand_start_height)
-            if self.cfg.stand_start_in_place > 0:
-                in_place = ids[self._uniform(int(ids.numel()), 0, 1) < self.cfg.stand_start_in_place]
-                self.command[in_place, :3] = 0.0
             self.stand_until[ids] = 0
 
     def ranges(self) -> torch.Tensor:
