@@ -94,10 +94,6 @@ class CommandsCfg:
     jump command: jumps from a standing start, as a user's robot begins (the jump recipe's ``stand_starts`` stage)."""
     stand_start_s: tuple[float, float] = (0.4, 2.0)
     """Range [s] of the stand before the first jump command of a stand start."""
-    stand_start_height: tuple[float, float] | None = None
-    """Jump-height range [m] of the jump command that ends a stand start (None: ``height`` / ``height_levels``): the
-    first jump from rest on a low command is the one a policy learns to stand through, and under the full range it
-    is a few percent of the stand starts."""
     stand_starts_at_rest_only: bool = False
     """Draw stand starts only among the episodes that begin at rest in the stand (the stand-pose starts of
     ``DomainRandCfg.stand_pose_start_fraction``), so that a stand command after a spawn still always means a stand."""

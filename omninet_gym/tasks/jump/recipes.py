@@ -61,7 +61,7 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
                   "three sank to a 0.20 m base on stand commands from quiet_stand on and kept it)"),
         Stage("stand_starts", stand_starts,
               env={"commands.stand_start_probability": 0.75, "commands.stand_starts_at_rest_only": True,
-                   "commands.stand_start_height": (0.45, 0.55), "terminations.episode_length_s": 6.0},
+                   "terminations.episode_length_s": 6.0},
               rewards={"jump_from_stand": 80.0, "jump_idle": -4.0, "fall": -200.0},
               why="first jumps from a stand (they were 4-12 cm low), drawn only among starts at "
                   "rest so a stand command after a spawn keeps meaning a stand; a bonus paid by the first jump's "
@@ -69,9 +69,7 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
                   "jump command that has gone 1 s without a jump (with the bonus alone a longer stage left the robot "
                   "standing through low commands; at -2 beside the fall cost the Aliengo still stood through 0.45 m "
                   "in 6 of 10 trials); a cost on falls (-4 per fall after the dt scaling: without it 2-3 "
-                  "of 130 randomised spawns tipped over in their first 0.8 s); the jump that ends a stand start "
-                  "drawn from 0.45-0.55 m (under the full range the 0.45 m first jump that one run stood through in "
-                  "16 of 30 trials was a few percent of the stand starts, and the waiting cost was hardly paid)"),
+                  "of 130 randomised spawns tipped over in their first 0.8 s)"),
     )
 
 
