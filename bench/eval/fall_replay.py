@@ -6,8 +6,9 @@ Each fallen trial is rerun from its env seed with the evaluation's settings (``m
 randomisation, terrain, terminations, settling time) and its command schedule (the stand command for the settling
 time, then the trial's command). Printed per trial: the spawn (base height, linear and angular velocity, joint
 angles), then every ``--every`` steps the base height [m], roll and pitch [rad] and the feet on the ground (x: in
-contact, feet in the policy's leg order), up to the step the robot's episode terminates. A fall during the settling time is a failed recovery from the spawn, not
-a failed jump.
+contact, feet in the policy's leg order), up to the step the robot's episode terminates. A fall during the settling
+time is a failed recovery from the spawn, not a failed jump. Command-file evaluations only (not ``--script`` runs,
+not ``--controller`` runs).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from omninet_rl.deploy.policy import load_onnx
+from omninet_rl.evaluation.commands import EvalCommand
 from omninet_rl.evaluation.trials import EvalCfg, open_trials
 
 
@@ -30,8 +32,16 @@ def fallen_trials(report: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str
 
 
 def eval_cfg(report: dict[str, Any]) -> EvalCfg:
-    """The ``EvalCfg`` an eval.json was measured with (its fields that ``EvalCfg`` knows)."""
+    """The ``EvalCfg`` an eval.json was measured with (its fields that ``EvalCfg`` knows).
+
+    Raises:
+        SystemExit: the report is not a command-file evaluation without the controller.
+    """
+    if "commands" not in report or "eval" not in report.get("meta", {}):
+        raise SystemExit("fall_replay: not a command-file eval.json of `python -m omninet_rl.evaluate --commands`")
     saved = report["meta"]["eval"]
+    if saved.get("controller"):
+        raise SystemExit("fall_replay: a --controller evaluation needs its trot policy; replay command-file runs only")
     names = {f.name for f in dataclasses.fields(EvalCfg)}
     return EvalCfg(**{k: v for k, v in saved.items() if k in names})
 
@@ -45,7 +55,7 @@ def replay(agent: Any, report: dict[str, Any], command: dict[str, Any], trial: d
     try:
         settle = int(report["meta"]["facts"]["settle_steps"])
         stand = env.commands.cfg.stand_height
-        cmd = np.array([command["command"][k] for k in ("vx", "vy", "yaw_rate", "height")])
+        cmd = EvalCommand(**command["command"]).array()
         s = env.state
         print(f"{command['name']} seed {seed} robot {i} (fell at step {trial['steps']}): spawn z "
               f"{float(s.base_height[i]):.3f} m, v {np.round(s.base_lin_vel_w[i].numpy(), 2)} m/s, "
@@ -76,6 +86,7 @@ def main() -> None:
     agent = load_onnx(args.policy)
     for path in args.reports:
         report = json.loads(path.read_text())
+        eval_cfg(report)  # refuse what cannot be replayed before any env is built
         falls = fallen_trials(report)
         print(f"{path}: {len(falls)} fallen trial(s)")
         for command, trial in falls:
