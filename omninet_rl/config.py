@@ -83,6 +83,10 @@ class AlgorithmCfg:
     recipe stage's start, or set here: at the first rollout step, after any checkpoint is loaded), trained on L_reg
     alone: the actor reads it detached (False, the paper: the estimator's channel 0, with the policy gradient).
     Once attached it stays."""
+    policy_std_max: float | None = None
+    """Upper bound on the Gaussian policy's std (every action dimension), enforced after every update and when
+    set; None (the paper): unbounded. The deployed policy acts with the mean action: a small std keeps the
+    rollouts close to it (docs/notes/training.md, "Why training never sees it: the stand-through is the mean action's")."""
     max_grad_norm: float = 1.0
     """Gradient-norm clip, applied to actor+estimator and to the critic separately (rsl-rl 5.5.1)."""
     schedule: str = "adaptive"
@@ -189,6 +193,9 @@ class TrainCfg:
         lr = self.algorithm.estimator_learning_rate
         if lr is not None and not 0.0 < lr < 1.0:
             raise ValueError(f"estimator_learning_rate must be in (0, 1) or None, got {lr}")
+        std_max = self.algorithm.policy_std_max
+        if std_max is not None and not std_max > 0.0:
+            raise ValueError(f"policy_std_max must be > 0 or None, got {std_max}")
         batch = self.num_envs * self.num_steps_per_env
         if batch < self.algorithm.num_mini_batches:
             raise ValueError(f"num_envs*num_steps_per_env = {batch} is smaller than num_mini_batches")

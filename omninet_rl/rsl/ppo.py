@@ -49,7 +49,7 @@ class EstimatorPPO(PPO):
     def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
                  fused_optimizer: bool = False, rollout_mixed_precision: bool = False,
                  estimator_learning_rate: float | None = None, estimator_height_network: bool = False,
-                 **kwargs: Any) -> None:
+                 policy_std_max: float | None = None, **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
         if kwargs.get("rnd_cfg"):
@@ -84,6 +84,9 @@ class EstimatorPPO(PPO):
         export is loaded, so it starts as a copy of the loaded estimator (a loaded one that has it is kept)."""
         if estimator_learning_rate is not None:
             self.set_estimator_learning_rate(estimator_learning_rate)
+        self.policy_std_max: float | None = None
+        """Upper bound on the policy's std, enforced after every update (None: unbounded)."""
+        self.set_policy_std_max(policy_std_max)
 
     def act(self, obs: Any) -> torch.Tensor:
         """rsl-rl's ``act``, under bf16 autocast with ``rollout_mixed_precision`` (what it stores is fp32)."""
@@ -110,6 +113,28 @@ class EstimatorPPO(PPO):
                 dist.std_param.fill_(std)
             else:
                 dist.log_std_param.fill_(float(torch.log(torch.tensor(std))))
+
+    def set_policy_std_max(self, std_max: float | None) -> None:
+        """Bound the Gaussian policy's std to at most ``std_max`` from now on (None: unbounded); a larger std is
+        clamped at once, and again after every update."""
+        if std_max is not None and not float(std_max) > 0.0:
+            raise ValueError(f"policy_std_max must be > 0 or None, got {std_max}")
+        self.policy_std_max = None if std_max is None else float(std_max)
+        self._clamp_policy_std()
+
+    def _clamp_policy_std(self) -> None:
+        if self.policy_std_max is None:
+            return
+        dist: Any = self.actor.distribution
+        if dist is None:
+            raise ValueError("the actor has no output distribution")
+        with torch.no_grad():
+            if hasattr(dist, "std_param"):
+                dist.std_param.clamp_(max=self.policy_std_max)
+            elif hasattr(dist, "log_std_param"):
+                dist.log_std_param.clamp_(max=float(torch.log(torch.tensor(self.policy_std_max))))
+            else:
+                raise ValueError(f"policy_std_max needs a state-independent std; {type(dist).__name__} has none")
 
     def set_learning_rate(self, lr: float) -> None:
         """Set the learning rate (the adaptive schedule continues from it)."""
@@ -288,6 +313,7 @@ class EstimatorPPO(PPO):
         self.actor.update_normalization(obs)
         self.critic.update_normalization(obs)
 
+        self._clamp_policy_std()
         num_updates = self.num_learning_epochs * self.num_mini_batches
         self.critic_warmup_updates = max(0, self.critic_warmup_updates - 1)
         self.storage.clear()
