@@ -94,6 +94,14 @@ class CommandsCfg:
     jump command: jumps from a standing start, as a user's robot begins (the jump recipe's ``stand_starts`` stage)."""
     stand_start_s: tuple[float, float] = (0.4, 2.0)
     """Range [s] of the stand before the first jump command of a stand start."""
+    stand_start_height: tuple[float, float] | None = None
+    """Jump-height range [m] of the jump command that ends a stand start (None: ``height`` / ``height_levels``): the
+    first jump from rest on a low command is the one a policy learns to stand through, and under the full range it
+    is a few percent of the stand starts."""
+    stand_start_in_place: float = 0.0
+    """Share of the jump commands that end a stand start set in place (no velocity, no yaw rate): from rest a policy
+    stands through a low in-place command (0.45 m) while it jumps on the same height with a little velocity or
+    yaw, and under ``zero_velocity_probability`` x ``zero_yaw_probability`` few stand starts end in place."""
     stand_starts_at_rest_only: bool = False
     """Draw stand starts only among the episodes that begin at rest in the stand (the stand-pose starts of
     ``DomainRandCfg.stand_pose_start_fraction``), so that a stand command after a spawn still always means a stand."""

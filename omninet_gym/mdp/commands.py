@@ -27,6 +27,12 @@ class CommandManager:
         if not 0.0 <= cfg.stand_start_probability <= 1.0 or not 0.0 <= lo <= hi:
             raise ValueError("commands: stand_start_probability must be in [0, 1] and stand_start_s a range "
                              f"0 <= lo <= hi [s], got {cfg.stand_start_probability} and {cfg.stand_start_s}")
+        if not 0.0 <= cfg.stand_start_in_place <= 1.0:
+            raise ValueError(f"commands: stand_start_in_place must be in [0, 1], got {cfg.stand_start_in_place}")
+        sh = cfg.stand_start_height
+        if sh is not None and not (len(sh) == 2 and cfg.jump_min_height <= sh[0] <= sh[1]):
+            raise ValueError("commands: stand_start_height must be a range jump_min_height <= lo <= hi [m] "
+                             f"(jump_min_height {cfg.jump_min_height}), got {sh}")
         self.command = torch.zeros(num_envs, 4, device=device)
         self.step_dt = step_dt
         self.resample_steps = max(1, round(cfg.resampling_time_s / step_dt))
@@ -72,8 +78,10 @@ class CommandManager:
         self.command[ids] = torch.tensor([0.0, 0.0, 0.0, self.cfg.stand_height], device=self.device)
         self.stand_until[ids] = steps
 
-    def resample(self, env_ids: torch.Tensor, allow_stand: bool = True) -> None:
-        """Draw new commands for ``env_ids`` (``allow_stand=False``: jump commands only)."""
+    def resample(self, env_ids: torch.Tensor, allow_stand: bool = True,
+                 height: tuple[float, float] | None = None) -> None:
+        """Draw new commands for ``env_ids`` (``allow_stand=False``: jump commands only; ``height``: the jump-height
+        range, instead of ``height`` / ``height_levels``)."""
         n = int(env_ids.numel())
         if n == 0:
             return
@@ -88,7 +96,9 @@ class CommandManager:
         yaw = self._uniform(n, *c.yaw_rate) * self.scale
         if c.zero_yaw_probability > 0:
             yaw = torch.where(self._uniform(n, 0, 1) < c.zero_yaw_probability, 0.0, yaw)
-        if c.height_levels:
+        if height is not None:
+            h = self._uniform(n, *height)
+        elif c.height_levels:
             levels = torch.tensor(c.height_levels, device=self.device)
             h = levels[torch.randint(len(levels), (n,), device=self.device, generator=self.gen)]
         else:
@@ -108,7 +118,10 @@ class CommandManager:
         ends = (self.stand_until > 0) & (episode_length >= self.stand_until)  # a stand start's jump begins
         ids = ends.nonzero().squeeze(-1)
         if ids.numel():
-            self.resample(ids, allow_stand=False)
+            self.resample(ids, allow_stand=False, height=self.cfg.stand_start_height)
+            if self.cfg.stand_start_in_place > 0:
+                in_place = ids[self._uniform(int(ids.numel()), 0, 1) < self.cfg.stand_start_in_place]
+                self.command[in_place, :3] = 0.0
             self.stand_until[ids] = 0
 
     def ranges(self) -> torch.Tensor:
@@ -116,6 +129,8 @@ class CommandManager:
         c = self.cfg
         hs = list(c.height_levels) if c.height_levels else list(c.height)
         hs.append(c.stand_height)
+        if c.stand_start_height is not None:
+            hs.extend(c.stand_start_height)
         return torch.tensor(
             [list(c.lin_vel_x), list(c.lin_vel_y), list(c.yaw_rate), [min(hs), max(hs)]], device=self.device
         )

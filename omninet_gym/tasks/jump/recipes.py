@@ -27,11 +27,11 @@ heights-only commands (the authors' first curriculum stage)."""
 
 
 def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, stand_poses: int,
-                 stand_starts: int) -> tuple[Stage, ...]:
+                 stand_starts: int, steady: int) -> tuple[Stage, ...]:
     """The omnidirectional jump recipe's stages at the given start iterations (per robot).
 
     Args:
-        omni, progress, quiet, stepping, tuck, stand_poses, stand_starts: each stage's first iteration.
+        omni, progress, quiet, stepping, tuck, stand_poses, stand_starts, steady: each stage's first iteration.
     """
     return (
         Stage("in_place", 0, warm_start=True,
@@ -70,6 +70,13 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
                   "standing through low commands; at -2 beside the fall cost the Aliengo still stood through 0.45 m "
                   "in 6 of 10 trials); a cost on falls (-4 per fall after the dt scaling: without it 2-3 "
                   "of 130 randomised spawns tipped over in their first 0.8 s)"),
+        Stage("steady", steady, algorithm={"policy_std_max": 0.15, "desired_kl": 0.05},
+              env={"commands.stand_start_height": (0.45, 0.55), "commands.stand_start_in_place": 0.5},
+              why="rollouts near the mean action the deployed policy acts with: the std bounded at 0.15 (at the "
+                  "0.46 it had, the sampled policy always left the ground on a low in-place command from rest while "
+                  "the mean stood through it in 16 of 30 trials, so the jump_idle cost was never paid), the KL target "
+                  "raised so the mean moves as fast at the smaller std, and half of the stand starts ended by a "
+                  "0.45-0.55 m jump in place, the command it stood through (either change alone left 10-21 of 30)"),
     )
 
 

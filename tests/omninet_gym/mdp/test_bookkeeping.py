@@ -300,3 +300,35 @@ def test_stand_starts_stand_then_jump():
     bad.commands.stand_start_s = (2.0, 0.4)
     with pytest.raises(ValueError, match="stand_start_s a range"):
         make_env("jump", "go2", num_envs=2, cfg=bad, seed=0)
+
+
+def test_stand_start_height_and_in_place_draw_the_jump_that_ends_a_stand_start():
+    """``stand_start_height`` / ``stand_start_in_place``: the jump command that ends a stand start has its height
+    from that range and, in that share, no velocity and no yaw rate; later draws come from ``height`` and the
+    velocity ranges again; a height range below ``jump_min_height`` is refused."""
+    cfg = make_cfg("jump", "go2")
+    cfg.commands.stand_start_probability, cfg.commands.stand_start_s = 1.0, (0.1, 0.1)
+    cfg.commands.height, cfg.commands.stand_start_height = (0.60, 0.70), (0.45, 0.47)
+    env = make_env("jump", "go2", num_envs=64, cfg=cfg, seed=0)
+    env.reset(seed=3)
+    cmd = env.commands
+    for _ in range(6):
+        env.step(torch.zeros(64, 12))
+    h = cmd.command[:, 3]
+    assert cmd.is_jump.all() and bool(((h >= 0.45) & (h <= 0.47)).all())
+    cmd.resample(torch.arange(64), allow_stand=False)
+    assert bool((cmd.command[:, 3] >= 0.60).all())
+    assert cmd.ranges()[3].tolist() == pytest.approx([0.32, 0.70])
+    cfg.commands.stand_start_in_place = 1.0
+    cfg.commands.lin_vel_x, cfg.commands.yaw_rate = (1.0, 2.0), (1.0, 2.0)
+    env = make_env("jump", "go2", num_envs=64, cfg=cfg, seed=0)
+    env.reset(seed=3)
+    for _ in range(6):
+        env.step(torch.zeros(64, 12))
+    assert env.commands.is_jump.all() and bool((env.commands.command[:, :3] == 0).all())  # in place
+    env.commands.resample(torch.arange(64), allow_stand=False)
+    assert bool((env.commands.command[:, 0] >= 1.0).all())  # later draws move again
+    bad = make_cfg("jump", "go2")
+    bad.commands.stand_start_height = (0.30, 0.50)
+    with pytest.raises(ValueError, match="stand_start_height must be a range"):
+        make_env("jump", "go2", num_envs=2, cfg=bad, seed=0)

@@ -75,7 +75,7 @@ def test_presets_and_overrides(train):
     cfg = train.resolve_cfg(args)
     assert (cfg.preset, cfg.num_envs, cfg.max_iterations, cfg.obs_variant) == ("paper", 8, 5000, "no-vel")
     cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu"]))
-    assert (cfg.recipe, cfg.max_iterations, cfg.chain_total, cfg.save_interval) == ("omni", 3150, True, 25)
+    assert (cfg.recipe, cfg.max_iterations, cfg.chain_total, cfg.save_interval) == ("omni", 3350, True, 25)
     assert cfg.init_policy is None  # from nothing
     cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--recipe", "paper"]))
     assert (cfg.recipe, cfg.max_iterations) == ("paper", 5000)
@@ -263,7 +263,7 @@ def test_a_recipe_runs_from_nothing_and_resumes_in_the_middle(train, tmp_path, o
     argv = ["--task", "jump", "--num-envs", "4", "--device", "cpu", "--seed", "3"]
     with contextlib.redirect_stdout(io.StringIO()) as out:
         run1 = train.main([*argv, "--max-iterations", "4"], log_root=tmp_path, env_factory=factory)
-    assert run1 is not None and "recipe omni" in out.getvalue() and "stage 4/8 quiet_stand" in out.getvalue()
+    assert run1 is not None and "recipe omni" in out.getvalue() and "stage 4/9 quiet_stand" in out.getvalue()
     done = yaml.safe_load((run1 / "stages.yaml").read_text())["segments"]
     assert [s["stage"] for s in done] == ["in_place", "omni", "progress", "quiet_stand"]
     assert built[-1].terrain.type == "rough" and built[0].terrain.type == "flat"
@@ -275,7 +275,7 @@ def test_a_recipe_runs_from_nothing_and_resumes_in_the_middle(train, tmp_path, o
         run2 = train.main([*argv, "--resume", str(run1 / "model_3.pt")], log_root=tmp_path, env_factory=factory)
     assert run2 is not None and f"iterations 4..{small.total - 1}" in out.getvalue()
     done = yaml.safe_load((run2 / "stages.yaml").read_text())["segments"]
-    assert [s["stage"] for s in done] == ["stepping_stand", "tuck", "stand_poses", "stand_starts"]
+    assert [s["stage"] for s in done] == ["stepping_stand", "tuck", "stand_poses", "stand_starts", "steady"]
     assert done[-1]["last"] == small.total - 1 and (run2 / f"model_{small.total - 1}.pt").is_file()
     assert f"saved {run2 / f'model_{small.total - 1}.pt'}" in out.getvalue()
 

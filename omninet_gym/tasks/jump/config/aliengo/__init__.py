@@ -25,9 +25,9 @@ class AliengoJumpPlayEnvCfg(JumpPlayEnvCfg):
 
 
 ALIENGO_JUMP = Recipe(
-    name="omni", task="jump", robot="aliengo", total=3150, env_options=JUMP_OPTIONS,
+    name="omni", task="jump", robot="aliengo", total=3350, env_options=JUMP_OPTIONS,
     stages=jump_stages(omni=600, progress=1100, quiet=2000, stepping=2300, tuck=2500, stand_poses=2700,
-                       stand_starts=2850),
+                       stand_starts=2850, steady=3150),
     why="the omnidirectional, height-commanded jump from nothing, on the default motors")
 """``python train.py --task jump --robot aliengo``: the default recipe (the Go2's stage timing)."""
 

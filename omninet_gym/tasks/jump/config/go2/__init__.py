@@ -25,15 +25,15 @@ class Go2JumpPlayEnvCfg(JumpPlayEnvCfg):
 
 
 GO2_JUMP = Recipe(
-    name="omni", task="jump", robot="go2", total=3150, env_options=JUMP_OPTIONS,
+    name="omni", task="jump", robot="go2", total=3350, env_options=JUMP_OPTIONS,
     stages=jump_stages(omni=600, progress=1100, quiet=2000, stepping=2300, tuck=2500, stand_poses=2700,
-                       stand_starts=2850),
+                       stand_starts=2850, steady=3150),
     why="the omnidirectional, height-commanded jump from nothing, on the default motors")
 """``python train.py --task jump --robot go2``: the default recipe."""
 
 GO2_JUMP_ATHLETIC = Recipe(
-    name="athletic", task="jump", robot="go2", total=3750, env_options=JUMP_OPTIONS,
-    stages=(*GO2_JUMP.stages, *athletic_stages(far=3150, estimator=3350, height=3550)),
+    name="athletic", task="jump", robot="go2", total=3950, env_options=JUMP_OPTIONS,
+    stages=(*GO2_JUMP.stages, *athletic_stages(far=3350, estimator=3550, height=3750)),
     why="the default recipe, then long and half-turn jumps past the paper's")
 """``--recipe athletic``: the default recipe's stages, then the stages past the paper (a run of the default recipe
 continues into them with ``--resume <its checkpoint> --recipe athletic``)."""
