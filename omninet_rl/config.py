@@ -86,7 +86,7 @@ class AlgorithmCfg:
     policy_std_max: float | None = None
     """Upper bound on the Gaussian policy's std (every action dimension), enforced after every update and when
     set; None (the paper): unbounded. The deployed policy acts with the mean action: a small std keeps the
-    rollouts close to it (docs/notes/training.md, "Why training never sees it: the stand-through is the mean action's")."""
+    rollouts close to it (docs/notes/training.md, "The `steady` stage")."""
     max_grad_norm: float = 1.0
     """Gradient-norm clip, applied to actor+estimator and to the critic separately (rsl-rl 5.5.1)."""
     schedule: str = "adaptive"
