@@ -6,18 +6,22 @@
 
 Everything after ``--`` goes to ``python -m omninet_rl.evaluate`` unchanged; the noise is drawn per step, robot and
 joint from ``--noise-seed``, on the action the policy outputs (before the env's action scale), as the training
-policy's Gaussian does. Command trials only (not ``--script``, not ``--controller``).
+policy's Gaussian does, and σ and the noise seed are written to ``OUT/action_noise.json`` beside the report.
+Command trials only (not ``--script``, not ``--controller``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+from pathlib import Path
 from typing import Any
 
 import torch
 
 from omninet_rl.evaluation import trials
+from omninet_rl.evaluation.evaluate import build_parser
 from omninet_rl.evaluation.evaluate import main as evaluate_main
 
 
@@ -49,8 +53,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.sigma < 0:
         raise SystemExit(f"--sigma must be >= 0, got {args.sigma}")
     rest = argv[cut + 1:]
-    if "--script" in rest or "--controller" in rest:
+    ev = build_parser().parse_args(rest)
+    if ev.script is not None or ev.controller:
         raise SystemExit("action_noise.py runs command trials only (no --script, no --controller)")
+    if ev.out is None:
+        raise SystemExit("action_noise.py needs --out DIR among the evaluate flags (the noise is recorded there)")
     gen = torch.Generator().manual_seed(args.noise_seed)
     inner = trials.rollout
 
@@ -58,7 +65,12 @@ def main(argv: list[str] | None = None) -> int:
         return inner(env, NoisyLoop(loop, args.sigma, gen), *a, **k)
 
     trials.rollout = noisy_rollout  # type: ignore[assignment]
-    return evaluate_main(rest)
+    rc = evaluate_main(rest)
+    out = Path(ev.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "action_noise.json").write_text(json.dumps({"sigma": args.sigma, "noise_seed": args.noise_seed}) + "\n")
+    print(f"[action_noise] sigma {args.sigma}, noise seed {args.noise_seed}: recorded in {out / 'action_noise.json'}")
+    return rc
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ against the second and the later ones, and the first jumps by how soon after the
     python bench/eval/first_jumps.py eval/<out>/omni/eval.json [more eval.json ...]
 
 Per up-jump command (no planar velocity): success rate / mean signed apex error [m] of the first, the second and the
-later jumps, jumps per trial, the trials that never jump (stand-throughs), falls; then the first jumps binned by
+later jumps, jumps per trial, the trials that never jump and do not fall (stand-throughs), falls; then the first jumps binned by
 lift-off time after the command (a first jump that leaves within 0.2 s takes off from a stand that has not
 settled). Reads ``evaluate``'s eval.json only.
 """
@@ -51,7 +51,7 @@ def up_jump_rows(report: dict[str, Any]) -> list[dict[str, Any]]:
             "second": _stats([t["jumps"][1] for t in trials if len(t["jumps"]) > 1], h),
             "later": _stats([j for t in trials for j in t["jumps"][2:]], h),
             "jumps_per_trial": sum(len(t["jumps"]) for t in trials) / max(1, len(trials)),
-            "stand_throughs": f"{sum(t['num_jumps'] == 0 for t in trials)} of {len(trials)}",
+            "stand_throughs": f"{sum(t['num_jumps'] == 0 and not t['fell'] for t in trials)} of {len(trials)}",
             "falls": c["falls"], "first_by_liftoff": bins,
         })
     return rows

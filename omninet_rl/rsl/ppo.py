@@ -104,7 +104,7 @@ class EstimatorPPO(PPO):
         return t.actions  # type: ignore[return-value]
 
     def set_policy_std(self, std: float) -> None:
-        """Set the Gaussian policy's std (every action dimension)."""
+        """Set the Gaussian policy's std (every action dimension), at most :attr:`policy_std_max`."""
         dist: Any = self.actor.distribution
         if dist is None:
             raise ValueError("the actor has no output distribution")
@@ -113,10 +113,11 @@ class EstimatorPPO(PPO):
                 dist.std_param.fill_(std)
             else:
                 dist.log_std_param.fill_(float(torch.log(torch.tensor(std))))
+        self._clamp_policy_std()
 
     def set_policy_std_max(self, std_max: float | None) -> None:
         """Bound the Gaussian policy's std to at most ``std_max`` from now on (None: unbounded); a larger std is
-        clamped at once, and again after every update."""
+        clamped at once, and again after every optimizer step, checkpoint load and :meth:`set_policy_std`."""
         if std_max is not None and not float(std_max) > 0.0:
             raise ValueError(f"policy_std_max must be > 0 or None, got {std_max}")
         self.policy_std_max = None if std_max is None else float(std_max)
@@ -196,8 +197,9 @@ class EstimatorPPO(PPO):
         return True
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
-        """rsl-rl's ``load``; an optimizer state saved with the estimator's own group gets that group first, and
-        a checkpoint whose actor has a height network of its own gets one attached first."""
+        """rsl-rl's ``load``; an optimizer state saved with the estimator's own group gets that group first, a
+        checkpoint whose actor has a height network of its own gets one attached first, and a loaded std above
+        :attr:`policy_std_max` is clamped."""
         if any(k.startswith("height_estimator.") for k in loaded_dict.get("actor_state_dict", {})):
             self.enable_height_network()
         saved = loaded_dict.get("optimizer_state_dict")
@@ -210,8 +212,11 @@ class EstimatorPPO(PPO):
                 self.set_estimator_learning_rate(None)
                 out = super().load(loaded_dict, load_cfg, strict)
                 self.set_estimator_learning_rate(lr)
+                self._clamp_policy_std()
                 return out
-        return super().load(loaded_dict, load_cfg, strict)
+        out = super().load(loaded_dict, load_cfg, strict)
+        self._clamp_policy_std()  # a loaded std above the bound
+        return out
 
     def get_policy(self) -> EstimatorActorModel:
         """The (uncompiled) actor; ``__init__`` checked it is an :class:`EstimatorActorModel`."""
@@ -306,6 +311,7 @@ class EstimatorPPO(PPO):
             nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
             nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
             self.optimizer.step()
+            self._clamp_policy_std()
             for key, value in zip(stats, torch.stack(list(stats.values())).tolist()):  # one device sync
                 sums[key] = sums.get(key, 0.0) + value
 
@@ -313,7 +319,6 @@ class EstimatorPPO(PPO):
         self.actor.update_normalization(obs)
         self.critic.update_normalization(obs)
 
-        self._clamp_policy_std()
         num_updates = self.num_learning_epochs * self.num_mini_batches
         self.critic_warmup_updates = max(0, self.critic_warmup_updates - 1)
         self.storage.clear()

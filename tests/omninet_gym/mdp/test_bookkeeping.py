@@ -328,6 +328,13 @@ def test_stand_start_height_and_in_place_draw_the_jump_that_ends_a_stand_start()
     assert env.commands.is_jump.all() and bool((env.commands.command[:, :3] == 0).all())  # in place
     env.commands.resample(torch.arange(64), allow_stand=False)
     assert bool((env.commands.command[:, 0] >= 1.0).all())  # later draws move again
+    cfg.commands.stand_start_in_place = 0.5  # about half of the 256 stand starts end in place, the rest move
+    env = make_env("jump", "go2", num_envs=256, cfg=cfg, seed=0)
+    env.reset(seed=4)
+    for _ in range(6):
+        env.step(torch.zeros(256, 12))
+    in_place = int((env.commands.command[:, :3] == 0).all(dim=1).sum())
+    assert env.commands.is_jump.all() and 80 < in_place < 176
     bad = make_cfg("jump", "go2")
     bad.commands.stand_start_height = (0.30, 0.50)
     with pytest.raises(ValueError, match="stand_start_height must be a range"):

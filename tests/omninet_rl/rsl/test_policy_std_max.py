@@ -50,3 +50,24 @@ def test_the_bound_comes_from_the_config_and_from_a_stage(one_thread):
     assert runner.alg.policy_std_max == 0.15 and _std(runner).max() <= 0.15 + 1e-7
     with pytest.raises(ValueError, match="policy_std_max"):
         small_cfg(policy_std_max=-1.0).validate()
+
+
+def test_a_loaded_or_set_std_above_the_bound_is_clamped_before_any_rollout(tmp_path, one_thread):
+    a = make_runner(small_cfg(num_envs=8), log_dir=tmp_path)
+    a.alg.set_policy_std(0.5)
+    a.save(str(tmp_path / "model_0.pt"))
+    b = make_runner(small_cfg(num_envs=8, policy_std_max=0.2))
+    b.load(str(tmp_path / "model_0.pt"))
+    assert _std(b).max() <= 0.2 + 1e-7  # the checkpoint's 0.5, bounded
+    b.alg.set_policy_std(0.3)  # e.g. a warm start's or an init policy's std
+    assert torch.allclose(_std(b), torch.full_like(_std(b), 0.2))
+
+
+def test_a_log_parameterised_std_is_bounded_in_log_space(one_thread):
+    from rsl_rl.modules.distribution import GaussianDistribution
+
+    runner = make_runner(small_cfg(num_envs=8))
+    dist = GaussianDistribution(12, init_std=0.5, std_type="log")
+    runner.alg.actor.distribution = dist
+    runner.alg.set_policy_std_max(0.2)
+    assert torch.allclose(dist.log_std_param.detach().exp(), torch.full((12,), 0.2))
