@@ -13,6 +13,21 @@ COMMAND_NAMES: tuple[str, ...] = ("lin_vel_x", "lin_vel_y", "yaw_rate", "height"
 """Columns of the command tensor."""
 
 
+def check_commands_cfg(cfg: CommandsCfg) -> None:
+    """Raise ValueError naming the first stand-start field of ``cfg`` out of its range (a recipe checks every
+    stage's commands with it before the run starts, a ``CommandManager`` when it is built)."""
+    lo, hi = cfg.stand_start_s
+    if not 0.0 <= cfg.stand_start_probability <= 1.0 or not 0.0 <= lo <= hi:
+        raise ValueError("commands: stand_start_probability must be in [0, 1] and stand_start_s a range "
+                         f"0 <= lo <= hi [s], got {cfg.stand_start_probability} and {cfg.stand_start_s}")
+    if not 0.0 <= cfg.stand_start_in_place <= 1.0:
+        raise ValueError(f"commands: stand_start_in_place must be in [0, 1], got {cfg.stand_start_in_place}")
+    sh = cfg.stand_start_height
+    if sh is not None and not (len(sh) == 2 and cfg.jump_min_height <= sh[0] <= sh[1]):
+        raise ValueError("commands: stand_start_height must be a range jump_min_height <= lo <= hi [m] "
+                         f"(jump_min_height {cfg.jump_min_height}), got {sh}")
+
+
 class CommandManager:
     """Holds the (N, 4) command tensor [v_x, v_y, yaw_rate, height] of all envs."""
 
@@ -23,16 +38,7 @@ class CommandManager:
         self.num_envs = num_envs
         self.device = device
         self.gen = generator
-        lo, hi = cfg.stand_start_s
-        if not 0.0 <= cfg.stand_start_probability <= 1.0 or not 0.0 <= lo <= hi:
-            raise ValueError("commands: stand_start_probability must be in [0, 1] and stand_start_s a range "
-                             f"0 <= lo <= hi [s], got {cfg.stand_start_probability} and {cfg.stand_start_s}")
-        if not 0.0 <= cfg.stand_start_in_place <= 1.0:
-            raise ValueError(f"commands: stand_start_in_place must be in [0, 1], got {cfg.stand_start_in_place}")
-        sh = cfg.stand_start_height
-        if sh is not None and not (len(sh) == 2 and cfg.jump_min_height <= sh[0] <= sh[1]):
-            raise ValueError("commands: stand_start_height must be a range jump_min_height <= lo <= hi [m] "
-                             f"(jump_min_height {cfg.jump_min_height}), got {sh}")
+        check_commands_cfg(cfg)
         self.command = torch.zeros(num_envs, 4, device=device)
         self.step_dt = step_dt
         self.resample_steps = max(1, round(cfg.resampling_time_s / step_dt))

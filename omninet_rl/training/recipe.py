@@ -16,6 +16,7 @@ from typing import Any
 
 from omninet_gym.config import EnvCfg
 from omninet_gym.factory import make_env_cfg
+from omninet_gym.mdp.commands import check_commands_cfg
 from omninet_gym.recipe import Recipe, env_cfg_at, ineffective_deltas, shares_begun_stages
 from omninet_gym.registry import RECIPES, get_recipe
 from omninet_rl.checkpoints import CHECKPOINT_KEY, read_checkpoint
@@ -82,7 +83,8 @@ def plan_recipe(task: str, robot: str, name: str | None, env_options: dict[str, 
     """The recipe a run follows, checked: the declared recipe ``name`` (None: the task's default); on a resume the
     checkpoint's (its whole state), or the declared one where the checkpoint's run is also a run of it
     (``_resumed_recipe``); ``env_options`` (``gym.make`` keywords, e.g. command-line flags) override the recipe's
-    starting options. Raises ValueError for a recipe whose deltas name no field or change nothing."""
+    starting options. Raises ValueError for a recipe whose deltas name no field or change nothing, or set a stage's
+    stand-start command fields out of range."""
     recipe = get_recipe(task, robot, name)
     start = 0
     if resume is not None:
@@ -97,6 +99,11 @@ def plan_recipe(task: str, robot: str, name: str | None, env_options: dict[str, 
     idle = ineffective_deltas(recipe, base)
     if idle:
         raise ValueError(f"recipe {recipe.name}: stage deltas that change nothing: {'; '.join(idle)}")
+    for stage in recipe.stages:  # a stage's bad command field fails now, not when the stage's env is built
+        try:
+            check_commands_cfg(env_cfg_at(recipe, base, stage.start, steps_per_iteration).commands)
+        except ValueError as e:
+            raise ValueError(f"recipe {recipe.name}: stage {stage.name}: {e}") from None
     return RecipePlan(recipe, base, env_cfg_at(recipe, base, start, steps_per_iteration))
 
 

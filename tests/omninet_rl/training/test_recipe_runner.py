@@ -117,3 +117,12 @@ def test_a_resume_follows_a_declared_recipe_that_extends_the_checkpoints(tmp_pat
     old = _fake_checkpoint(tmp_path / "old.pt", stored_old, omni.total - 1)
     assert plan_recipe("jump", "go2", None, {}, old, 24, log=said.append).recipe == stored_old
     assert "continuing the checkpoint's" in said[-1]
+
+
+def test_a_stage_with_a_command_field_out_of_range_is_refused_before_the_run(monkeypatch):
+    omni = RECIPES[("jump", "go2", "omni")]
+    bad = Stage("low", omni.total, why="x", env={"commands.stand_start_height": (0.20, 0.50)})
+    monkeypatch.setitem(RECIPES, ("jump", "go2", "bad"), dataclasses.replace(
+        omni, name="bad", total=omni.total + 10, stages=(*omni.stages, bad)))
+    with pytest.raises(ValueError, match="stage low: commands: stand_start_height must be a range"):
+        plan_recipe("jump", "go2", "bad", {}, None, 24)
