@@ -84,9 +84,9 @@ class AlgorithmCfg:
     alone: the actor reads it detached (False, the paper: the estimator's channel 0, with the policy gradient).
     Once attached it stays."""
     policy_std_max: float | None = None
-    """Upper bound on the Gaussian policy's std (every action dimension), enforced when set and after every optimizer
-    step and checkpoint load; None (the paper): unbounded. The deployed policy acts with the mean action: a small std keeps the
-    rollouts close to it (docs/notes/training.md, "The `steady` stage")."""
+    """Upper bound on the Gaussian policy's std (every action dimension), enforced when set and after every
+    optimizer step and checkpoint load; None (the paper): unbounded. The deployed policy acts with the mean action:
+    a small std keeps the rollouts close to it (docs/notes/training.md, "The `steady` stage")."""
     max_grad_norm: float = 1.0
     """Gradient-norm clip, applied to actor+estimator and to the critic separately (rsl-rl 5.5.1)."""
     schedule: str = "adaptive"

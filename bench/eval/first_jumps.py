@@ -4,9 +4,9 @@ against the second and the later ones, and the first jumps by how soon after the
     python bench/eval/first_jumps.py eval/<out>/omni/eval.json [more eval.json ...]
 
 Per up-jump command (no planar velocity): success rate / mean signed apex error [m] of the first, the second and the
-later jumps, jumps per trial, the trials that never jump and do not fall (stand-throughs), falls; then the first jumps binned by
-lift-off time after the command (a first jump that leaves within 0.2 s takes off from a stand that has not
-settled). Reads ``evaluate``'s eval.json only.
+later jumps, jumps per trial, the trials that never jump and do not fall (stand-throughs), falls; then the first
+jumps binned by lift-off time after the command (a first jump that leaves within 0.2 s takes off from a stand that
+has not settled). Reads ``evaluate``'s eval.json only.
 """
 
 from __future__ import annotations

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import math
 import warnings
 from typing import Any, cast
 
@@ -85,7 +86,7 @@ class EstimatorPPO(PPO):
         if estimator_learning_rate is not None:
             self.set_estimator_learning_rate(estimator_learning_rate)
         self.policy_std_max: float | None = None
-        """Upper bound on the policy's std, enforced after every update (None: unbounded)."""
+        """Upper bound on the policy's std, enforced after every optimizer step (None: unbounded)."""
         self.set_policy_std_max(policy_std_max)
 
     def act(self, obs: Any) -> torch.Tensor:
@@ -103,16 +104,22 @@ class EstimatorPPO(PPO):
         t.distribution_params = tuple(p.float() for p in t.distribution_params)  # type: ignore[union-attr]
         return t.actions  # type: ignore[return-value]
 
-    def set_policy_std(self, std: float) -> None:
-        """Set the Gaussian policy's std (every action dimension), at most :attr:`policy_std_max`."""
+    def _std_parameter(self) -> tuple[torch.Tensor, bool]:
+        """The Gaussian's state-independent std parameter and whether it holds log(std)."""
         dist: Any = self.actor.distribution
         if dist is None:
             raise ValueError("the actor has no output distribution")
+        if hasattr(dist, "std_param"):
+            return dist.std_param, False
+        if hasattr(dist, "log_std_param"):
+            return dist.log_std_param, True
+        raise ValueError(f"{type(dist).__name__} has no state-independent std to set or bound")
+
+    def set_policy_std(self, std: float) -> None:
+        """Set the Gaussian policy's std (every action dimension), at most :attr:`policy_std_max`."""
+        param, log = self._std_parameter()
         with torch.no_grad():
-            if hasattr(dist, "std_param"):
-                dist.std_param.fill_(std)
-            else:
-                dist.log_std_param.fill_(float(torch.log(torch.tensor(std))))
+            param.fill_(math.log(std) if log else std)
         self._clamp_policy_std()
 
     def set_policy_std_max(self, std_max: float | None) -> None:
@@ -126,16 +133,9 @@ class EstimatorPPO(PPO):
     def _clamp_policy_std(self) -> None:
         if self.policy_std_max is None:
             return
-        dist: Any = self.actor.distribution
-        if dist is None:
-            raise ValueError("the actor has no output distribution")
+        param, log = self._std_parameter()
         with torch.no_grad():
-            if hasattr(dist, "std_param"):
-                dist.std_param.clamp_(max=self.policy_std_max)
-            elif hasattr(dist, "log_std_param"):
-                dist.log_std_param.clamp_(max=float(torch.log(torch.tensor(self.policy_std_max))))
-            else:
-                raise ValueError(f"policy_std_max needs a state-independent std; {type(dist).__name__} has none")
+            param.clamp_(max=math.log(self.policy_std_max) if log else self.policy_std_max)
 
     def set_learning_rate(self, lr: float) -> None:
         """Set the learning rate (the adaptive schedule continues from it)."""

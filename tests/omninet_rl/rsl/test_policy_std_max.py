@@ -1,5 +1,6 @@
-"""The bound on the policy's std (``AlgorithmCfg.policy_std_max``): a larger std is clamped when the bound is set
-and after every update, a smaller one is left alone, and the bound is a stage delta a running PPO takes."""
+"""The bound on the policy's std (``AlgorithmCfg.policy_std_max``): a larger std is clamped when the bound is set,
+after every optimizer step, a checkpoint load and ``set_policy_std``; a smaller one is left alone; the bound is a
+stage delta a running PPO takes."""
 
 from __future__ import annotations
 
