@@ -47,29 +47,30 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
               algorithm={"entropy_coef": 0.0025},
               why="linear progress terms (the exponential kernels give no gradient far from the command: no "
                   "turning), a quiet stand on stand commands, a smaller entropy bonus (std had grown to 1.0)"),
-        Stage("quiet_stand", quiet, rewards={"stand_quiet": -4.0}, env={"terrain.type": "rough"},
-              why="a quiet stand (at -1 the feet still lifted on 28 % of stand steps), on 4 cm bumps"),
+        Stage("quiet_stand", quiet, rewards={"stand_quiet": -4.0, "stand_height": -100.0, "fall": -200.0},
+              env={"terrain.type": "rough"},
+              why="a quiet stand (at -1 the feet still lifted on 28 % of stand steps), on 4 cm bumps; a cost on the "
+                  "stance height's error on stand commands (a still crouch is as quiet as the stance: one run of "
+                  "three sank to a 0.20 m base from this stage on and kept it); a cost on falls (-4 per fall after "
+                  "the dt scaling: 2-3 of 130 randomised spawns tip over in their first 0.8 s; paid only from "
+                  "stand_starts on it removed two of them in one run of three, none in the other two)"),
         Stage("stepping_stand", stepping, rewards={"stand_quiet": -2.0},
               why="a stand that may step to catch itself (at -4 robots on slippery ground slid and fell standing)"),
         Stage("tuck", tuck, rewards={"flight_tuck": 20.0},
               why="a per-jump tuck bonus on the feet's body-frame height: Table I's aerial / pre-landing IK pose "
                   "terms did not make the legs tuck at any weight that kept the policy jumping"),
         Stage("stand_poses", stand_poses, env={"randomization.stand_pose_start_fraction": 0.5},
-              rewards={"stand_height": -100.0},
-              why="half of the episodes start at rest in the stand, where every user's robot starts; a cost on the "
-                  "stance height's error on stand commands (a still crouch is as quiet as the stance: one run of "
-                  "three sank to a 0.20 m base on stand commands from quiet_stand on and kept it)"),
+              why="half of the episodes start at rest in the stand, where every user's robot starts"),
         Stage("stand_starts", stand_starts,
               env={"commands.stand_start_probability": 0.75, "commands.stand_starts_at_rest_only": True,
                    "terminations.episode_length_s": 6.0},
-              rewards={"jump_from_stand": 80.0, "jump_idle": -4.0, "fall": -200.0},
+              rewards={"jump_from_stand": 80.0, "jump_idle": -4.0},
               why="first jumps from a stand (they were 4-12 cm low), drawn only among starts at "
                   "rest so a stand command after a spawn keeps meaning a stand; a bonus paid by the first jump's "
                   "apex, and 6 s episodes for 3x the spawns and so the standing starts; a cost on each step of a "
                   "jump command that has gone 1 s without a jump (with the bonus alone a longer stage left the robot "
                   "standing through low commands; at -2 beside the fall cost the Aliengo still stood through 0.45 m "
-                  "in 6 of 10 trials); a cost on falls (-4 per fall after the dt scaling: without it 2-3 "
-                  "of 130 randomised spawns tipped over in their first 0.8 s)"),
+                  "in 6 of 10 trials)"),
         Stage("steady", steady, algorithm={"policy_std_max": 0.15, "desired_kl": 0.05},
               env={"commands.stand_start_height": (0.45, 0.55), "commands.stand_start_in_place": 0.5},
               why="rollouts near the mean action the deployed policy acts with: the std bounded at 0.15 (at the "
