@@ -233,10 +233,17 @@ def env_cfg_at(recipe: Recipe, base: EnvCfg, iteration: int, steps_per_iteration
     return cfg
 
 
-def ineffective_deltas(recipe: Recipe, base: EnvCfg) -> list[str]:
-    """Stage deltas that change nothing (the value already in force when the stage starts): each a message."""
+def ineffective_deltas(recipe: Recipe, base: EnvCfg, algorithm: Mapping[str, Any] | None = None) -> list[str]:
+    """Stage deltas that change nothing (the value already in force when the stage starts): each a message.
+
+    Args:
+        recipe: the recipe to check.
+        base: its starting env config.
+        algorithm: the run's algorithm settings (e.g. ``dataclasses.asdict(AlgorithmCfg())``), against which a first
+            algorithm delta is compared; None compares algorithm deltas with earlier stages' only.
+    """
     out: list[str] = []
-    alg: dict[str, Any] = {}
+    alg: dict[str, Any] = dict(algorithm or {})
     for i, s in enumerate(recipe.stages):
         before = base if i == 0 else env_cfg_at(recipe, base, s.start - 1, 1)
         for name, w in s.rewards.items():

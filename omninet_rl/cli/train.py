@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     try:
         named = args.recipe if args.recipe is not None else (None if resume is not None else cfg.recipe)
         plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, named, flags, resume,
-                                                           cfg.num_steps_per_env)
+                                                           cfg.num_steps_per_env, algorithm=cfg.algorithm)
     except ValueError as e:
         raise SystemExit(f"error: {e}") from None
     if plan is not None:

@@ -78,13 +78,14 @@ class RecipePlan:
 
 
 def plan_recipe(task: str, robot: str, name: str | None, env_options: dict[str, Any],
-                resume: str | os.PathLike | None, steps_per_iteration: int, log: Callable[[str], None] = print
-                ) -> RecipePlan:
+                resume: str | os.PathLike | None, steps_per_iteration: int, log: Callable[[str], None] = print,
+                algorithm: AlgorithmCfg | None = None) -> RecipePlan:
     """The recipe a run follows, checked: the declared recipe ``name`` (None: the task's default); on a resume the
     checkpoint's (its whole state), or the declared one where the checkpoint's run is also a run of it
     (``_resumed_recipe``); ``env_options`` (``gym.make`` keywords, e.g. command-line flags) override the recipe's
-    starting options. Raises ValueError for a recipe whose deltas name no field or change nothing, or set a stage's
-    stand-start command fields out of range."""
+    starting options; ``algorithm`` is the run's, against which the stages' algorithm deltas are checked. Raises
+    ValueError for a recipe whose deltas name no field or change nothing, or set a stage's stand-start command fields
+    out of range."""
     recipe = get_recipe(task, robot, name)
     start = 0
     if resume is not None:
@@ -96,7 +97,7 @@ def plan_recipe(task: str, robot: str, name: str | None, env_options: dict[str, 
             recipe = _resumed_recipe(Recipe.from_dict(stored), named, start - 1, str(resume), log)
     base = make_env_cfg(task, robot, **{**recipe.env_options, **env_options})
     check_algorithm_deltas(recipe)
-    idle = ineffective_deltas(recipe, base)
+    idle = ineffective_deltas(recipe, base, None if algorithm is None else dataclasses.asdict(algorithm))
     if idle:
         raise ValueError(f"recipe {recipe.name}: stage deltas that change nothing: {'; '.join(idle)}")
     for stage in recipe.stages:  # a stage's bad command field fails now, not when the stage's env is built

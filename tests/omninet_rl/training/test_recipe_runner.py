@@ -126,3 +126,15 @@ def test_a_stage_with_a_command_field_out_of_range_is_refused_before_the_run(mon
         omni, name="bad", total=omni.total + 10, stages=(*omni.stages, bad)))
     with pytest.raises(ValueError, match="stage low: commands: stand_start_height must be a range"):
         plan_recipe("jump", "go2", "bad", {}, None, 24)
+
+
+def test_a_first_algorithm_delta_equal_to_the_runs_value_is_refused(monkeypatch):
+    omni = RECIPES[("jump", "go2", "omni")]
+    cfg = small_cfg()
+    same = Stage("same", omni.total, why="x", algorithm={"clip_param": cfg.algorithm.clip_param})
+    monkeypatch.setitem(RECIPES, ("jump", "go2", "same"), dataclasses.replace(
+        omni, name="same", total=omni.total + 10, stages=(*omni.stages, same)))
+    plan_recipe("jump", "go2", "same", {}, None, 24)  # without the run's values: nothing to compare with
+    with pytest.raises(ValueError, match=f"stage same: algorithm clip_param is already {cfg.algorithm.clip_param}"):
+        plan_recipe("jump", "go2", "same", {}, None, 24, algorithm=cfg.algorithm)
+    plan_recipe("jump", "go2", "omni", {}, None, 24, algorithm=cfg.algorithm)  # the declared recipe passes
