@@ -241,6 +241,9 @@ def ineffective_deltas(recipe: Recipe, base: EnvCfg, algorithm: Mapping[str, Any
         base: its starting env config.
         algorithm: the run's algorithm settings (e.g. ``dataclasses.asdict(AlgorithmCfg())``), against which a first
             algorithm delta is compared; None compares algorithm deltas with earlier stages' only.
+
+    Returns:
+        One message per ineffective delta (empty: every delta changes something).
     """
     out: list[str] = []
     alg: dict[str, Any] = dict(algorithm or {})

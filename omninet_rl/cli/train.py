@@ -39,7 +39,7 @@ from omninet_rl.checkpoints import (
     resolve_checkpoint,
 )
 from omninet_rl.cli.train_args import parse_args, resolve_cfg
-from omninet_rl.config import TrainCfg
+from omninet_rl.config import TrainCfg, make_train_cfg
 from omninet_rl.rsl import OmniNetRunner
 from omninet_rl.rsl.runner import TrainingInterrupted
 from omninet_rl.training.launch import (
@@ -90,8 +90,9 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     fields: dict[str, Any] = {"env_fields": cfg.env_fields} if cfg.env_fields else {}  # --env.<path> VALUE
     try:
         named = args.recipe if args.recipe is not None else (None if resume is not None else cfg.recipe)
+        preset_alg = make_train_cfg(cfg.preset, robot=cfg.robot).algorithm  # deltas vs the preset, not the flags
         plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, named, flags, resume,
-                                                           cfg.num_steps_per_env, algorithm=cfg.algorithm)
+                                                           cfg.num_steps_per_env, algorithm=preset_alg)
     except ValueError as e:
         raise SystemExit(f"error: {e}") from None
     if plan is not None:

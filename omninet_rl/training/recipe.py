@@ -83,9 +83,20 @@ def plan_recipe(task: str, robot: str, name: str | None, env_options: dict[str, 
     """The recipe a run follows, checked: the declared recipe ``name`` (None: the task's default); on a resume the
     checkpoint's (its whole state), or the declared one where the checkpoint's run is also a run of it
     (``_resumed_recipe``); ``env_options`` (``gym.make`` keywords, e.g. command-line flags) override the recipe's
-    starting options; ``algorithm`` is the run's, against which the stages' algorithm deltas are checked. Raises
-    ValueError for a recipe whose deltas name no field or change nothing, or set a stage's stand-start command fields
-    out of range."""
+    starting options.
+
+    Args:
+        steps_per_iteration: the runner's steps per env and iteration (stage iterations into env steps).
+        algorithm: the algorithm settings the recipe's algorithm deltas are checked against (the preset's; None:
+            each delta against the earlier stages' only).
+
+    Returns:
+        The plan: the recipe, its starting env config and the env config of the first iteration to run.
+
+    Raises:
+        ValueError: a delta names no field or changes nothing, or a stage's stand-start command fields are out of
+            range; ``name`` cannot continue the checkpoint (``_resumed_recipe``).
+    """
     recipe = get_recipe(task, robot, name)
     start = 0
     if resume is not None:
@@ -119,10 +130,13 @@ def _resumed_recipe(kept: Recipe, named: Recipe | None, iteration: int, where: s
 
     Returns:
         The declared recipe where the checkpoint's run is also a run of it (``shares_begun_stages``: only stages not
-        begun yet differ, e.g. stages appended), else the checkpoint's own version.
+        begun yet differ, e.g. stages appended); for a checkpoint at its own recipe's end and a ``named`` recipe
+        that goes past that end, the checkpoint's stages followed by ``named``'s stages from there on
+        (``_continuation``); else the checkpoint's own version.
 
     Raises:
-        ValueError: ``named`` is another recipe whose stages begun by ``iteration`` differ from the checkpoint's.
+        ValueError: ``named`` is another recipe whose stages begun by ``iteration`` differ from the checkpoint's and
+            that adds no stage past the checkpoint recipe's end.
     """
     declared = named if named is not None else RECIPES.get((kept.task, kept.robot, kept.name), kept)
     if kept == declared:
@@ -132,12 +146,29 @@ def _resumed_recipe(kept: Recipe, named: Recipe | None, iteration: int, where: s
             "has the same stages up to there; continuing under it, as its run from nothing would")
         return declared
     if named is not None and named.name != kept.name:
+        if iteration >= kept.total - 1 and (later := _continuation(kept, named)) is not None:
+            log(f"[omninet] {where} (recipe {kept.name!r}, iteration {iteration}) is at its recipe's end, whose "
+                f"stages differ from {named.name!r}'s: continuing with {named.name!r}'s stages from iteration "
+                f"{kept.total} on ({', '.join(st.name for st in later.stages if st.start >= kept.total)})")
+            return later
         raise ValueError(f"--recipe {named.name}: {where} is a run of recipe {kept.name!r}, whose stages up to its "
                          f"iteration {iteration} differ from {named.name!r}'s; resume it without --recipe, or start "
                          f"{named.name!r} from nothing")
     log(f"[omninet] {where} carries its own version of recipe {kept.name!r}, which differs from the declared one in "
         f"the stages begun by iteration {iteration}: continuing the checkpoint's")
     return kept
+
+
+def _continuation(kept: Recipe, named: Recipe) -> Recipe | None:
+    """``kept``'s stages, then ``named``'s stages that start at or after ``kept.total``, as recipe ``named.name``
+    (None where the two differ in task, robot or starting options, or ``named`` has no stage past that end)."""
+    if (kept.task, kept.robot, dict(kept.env_options)) != (named.task, named.robot, dict(named.env_options)):
+        return None
+    later = tuple(st for st in named.stages if st.start >= kept.total)
+    if not later:
+        return None
+    why = f"{kept.name!r} as the checkpoint ran it, then {named.name!r} from iteration {kept.total} on"
+    return dataclasses.replace(named, stages=(*kept.stages, *later), why=why)
 
 
 def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[EnvCfg, int], Any], end: int,

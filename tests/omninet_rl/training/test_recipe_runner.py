@@ -14,6 +14,7 @@ from omninet_gym.factory import make_env_cfg
 from omninet_gym.recipe import Recipe, Stage
 from omninet_gym.registry import RECIPES
 from omninet_rl.checkpoints import read_checkpoint
+from omninet_rl.config import make_train_cfg
 from omninet_rl.training.recipe import RECIPE_KEY, apply_algorithm, check_algorithm_deltas, plan_recipe, run_recipe
 from tests.omninet_rl.dummy_env import make_dummy_env
 from tests.omninet_rl.helpers import make_runner, one_thread, small_cfg
@@ -110,6 +111,15 @@ def test_a_resume_follows_a_declared_recipe_that_extends_the_checkpoints(tmp_pat
     moved = dataclasses.replace(longer, stages=(*omni.stages[:-1], dataclasses.replace(omni.stages[-1], start=2900),
                                                 extra))
     monkeypatch.setitem(RECIPES, ("jump", "go2", "longer"), moved)
+    inside = _fake_checkpoint(tmp_path / "inside.pt", omni, 3000)
+    with pytest.raises(ValueError, match="resume it without --recipe"):
+        plan_recipe("jump", "go2", "longer", {}, inside, 24, log=said.append)
+    # at the checkpoint recipe's end, the named recipe's stages past that end follow the checkpoint's own stages
+    went_on = plan_recipe("jump", "go2", "longer", {}, end, 24, log=said.append).recipe
+    assert went_on.name == "longer" and went_on.stages == (*omni.stages, extra) and went_on.total == longer.total
+    assert "continuing with 'longer''s stages from iteration" in said[-1]
+    only_moved = dataclasses.replace(moved, stages=moved.stages[:-1], total=omni.total)  # nothing past the end
+    monkeypatch.setitem(RECIPES, ("jump", "go2", "longer"), only_moved)
     with pytest.raises(ValueError, match="resume it without --recipe"):
         plan_recipe("jump", "go2", "longer", {}, end, 24, log=said.append)
     stored_old = dataclasses.replace(omni, stages=(*omni.stages[:-1], dataclasses.replace(omni.stages[-1],
@@ -128,6 +138,13 @@ def test_a_stage_with_a_command_field_out_of_range_is_refused_before_the_run(mon
         plan_recipe("jump", "go2", "bad", {}, None, 24)
 
 
+@pytest.mark.parametrize("preset", ["paper", "cpu"])
+@pytest.mark.parametrize("key", sorted(RECIPES))
+def test_every_declared_recipe_passes_the_check_against_each_presets_algorithm(key, preset):
+    task, robot, name = key
+    plan_recipe(task, robot, name, {}, None, 24, algorithm=make_train_cfg(preset, robot=robot).algorithm)
+
+
 def test_a_first_algorithm_delta_equal_to_the_runs_value_is_refused(monkeypatch):
     omni = RECIPES[("jump", "go2", "omni")]
     cfg = small_cfg()
@@ -137,4 +154,3 @@ def test_a_first_algorithm_delta_equal_to_the_runs_value_is_refused(monkeypatch)
     plan_recipe("jump", "go2", "same", {}, None, 24)  # without the run's values: nothing to compare with
     with pytest.raises(ValueError, match=f"stage same: algorithm clip_param is already {cfg.algorithm.clip_param}"):
         plan_recipe("jump", "go2", "same", {}, None, 24, algorithm=cfg.algorithm)
-    plan_recipe("jump", "go2", "omni", {}, None, 24, algorithm=cfg.algorithm)  # the declared recipe passes
