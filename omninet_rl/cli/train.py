@@ -90,9 +90,10 @@ def main(argv: list[str] | None = None, *, log_root: str | os.PathLike = DEFAULT
     fields: dict[str, Any] = {"env_fields": cfg.env_fields} if cfg.env_fields else {}  # --env.<path> VALUE
     try:
         named = args.recipe if args.recipe is not None else (None if resume is not None else cfg.recipe)
-        preset_alg = make_train_cfg(cfg.preset, robot=cfg.robot).algorithm  # deltas vs the preset, not the flags
-        plan = None if cfg.recipe is None else plan_recipe(cfg.task, cfg.robot, named, flags, resume,
-                                                           cfg.num_steps_per_env, algorithm=preset_alg)
+        plan = None
+        if cfg.recipe is not None:  # the stages' algorithm deltas are checked against the preset, not the flags
+            plan = plan_recipe(cfg.task, cfg.robot, named, flags, resume, cfg.num_steps_per_env,
+                               algorithm=make_train_cfg(cfg.preset, robot=cfg.robot).algorithm)
     except ValueError as e:
         raise SystemExit(f"error: {e}") from None
     if plan is not None:
