@@ -72,8 +72,8 @@ def _aliengo_jump(h: dict[str, Any]) -> str:
             f"{_span(h['forward_fast_per_cycle_m'], 'm')} commanded higher or faster, side "
             f"{_span(h['side_per_cycle_m'], 'm')} at 0.5 m/s and {_span(h['side_08_per_cycle_m'], 'm')} at 0.8 m/s, "
             f"turning {_span(h['yaw_per_cycle_deg'], '°')} per cycle at 2.5 rad/s and "
-            f"{_span(h['yaw_35_per_cycle_deg'], '°')} at 3.5 rad/s, a quiet stand "
-            f"({_span(h['stand_std_cm'], 'cm')} std), {_falls(h['falls_flat'])} trials; the paper's demo through the "
+            f"{_span(h['yaw_35_per_cycle_deg'], '°')} at 3.5 rad/s, a quiet stand at a {_span(h['stand_height_m'], 'm')} "
+            f"base ({_span(h['stand_std_cm'], 'cm')} std), {_falls(h['falls_flat'])} trials; the paper's demo through the "
             f"controller: {_falls(h['demo_falls'])} trials ({_falls(h['demo_falls_more'])} on other seeds)")
 
 

@@ -133,13 +133,14 @@ def test_a_recipe_extended_past_an_iteration_shares_the_stages_begun_by_then():
     assert not shares_begun_stages(omni, other_start, 0)
 
 
-def test_both_robots_share_one_list_of_stages_ending_with_the_waiting_cost_and_a_bounded_std():
-    for robot in ("go2", "aliengo"):
-        stages = get_recipe("jump", robot).stages
-        quiet = next(s for s in stages if s.name == "quiet_stand")
-        starts, last = stages[-2], stages[-1]
-        assert starts.name == "stand_starts" and last.name == "steady"
+def test_both_robots_share_the_stages_to_the_waiting_cost_and_the_go2_ends_with_a_bounded_std():
+    go2, aliengo = get_recipe("jump", "go2"), get_recipe("jump", "aliengo")
+    for recipe in (go2, aliengo):
+        quiet = next(s for s in recipe.stages if s.name == "quiet_stand")
+        starts = next(s for s in recipe.stages if s.name == "stand_starts")
         assert quiet.rewards["stand_height"] < 0.0 and quiet.rewards["fall"] == -200.0  # costs, not bonuses
         assert starts.rewards["jump_idle"] == -4.0
-        assert 0.0 < last.algorithm["policy_std_max"] < 0.46  # below the std the earlier stages end with
-    assert get_recipe("jump", "go2").stages == get_recipe("jump", "aliengo").stages
+    last = go2.stages[-1]
+    assert last.name == "steady" and 0.0 < last.algorithm["policy_std_max"] < 0.46  # below the earlier stages' std
+    assert aliengo.stages == go2.stages[:-1] and aliengo.stages[-1].name == "stand_starts"
+    assert aliengo.total == last.start and go2.total == 3350

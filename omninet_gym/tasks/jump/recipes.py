@@ -27,13 +27,17 @@ heights-only commands (the authors' first curriculum stage)."""
 
 
 def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, stand_poses: int,
-                 stand_starts: int, steady: int) -> tuple[Stage, ...]:
+                 stand_starts: int, steady: int | None) -> tuple[Stage, ...]:
     """The omnidirectional jump recipe's stages at the given start iterations (per robot).
 
     Args:
-        omni, progress, quiet, stepping, tuck, stand_poses, stand_starts, steady: each stage's first iteration.
+        omni, progress, quiet, stepping, tuck, stand_poses, stand_starts, steady: each stage's first iteration;
+            ``steady=None`` leaves the ``steady`` stage out (the recipe then ends with ``stand_starts``).
+
+    Returns:
+        The stages in order, from ``in_place`` at iteration 0.
     """
-    return (
+    stages = (
         Stage("in_place", 0, warm_start=True,
               why="clone a scripted state-feedback hopper (PPO from nothing settles into standing on a CPU budget), "
                   "then PPO on heights-only commands until the commanded apexes are hit"),
@@ -71,6 +75,11 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
                   "jump command that has gone 1 s without a jump (with the bonus alone a longer stage left the robot "
                   "standing through low commands; at -2 beside the fall cost the Aliengo still stood through 0.45 m "
                   "in 6 of 10 trials)"),
+    )
+    if steady is None:
+        return stages
+    return (
+        *stages,
         Stage("steady", steady, algorithm={"policy_std_max": 0.15, "desired_kl": 0.05},
               env={"commands.stand_start_height": (0.45, 0.55), "commands.stand_start_in_place": 0.5},
               why="rollouts near the mean action the deployed policy acts with: the std bounded at 0.15 (at the "

@@ -25,11 +25,13 @@ class AliengoJumpPlayEnvCfg(JumpPlayEnvCfg):
 
 
 ALIENGO_JUMP = Recipe(
-    name="omni", task="jump", robot="aliengo", total=3350, env_options=JUMP_OPTIONS,
+    name="omni", task="jump", robot="aliengo", total=3150, env_options=JUMP_OPTIONS,
     stages=jump_stages(omni=600, progress=1100, quiet=2000, stepping=2300, tuck=2500, stand_poses=2700,
-                       stand_starts=2850, steady=3150),
-    why="the omnidirectional, height-commanded jump from nothing, on the default motors")
-"""``python train.py --task jump --robot aliengo``: the default recipe (the Go2's stage timing)."""
+                       stand_starts=2850, steady=None),
+    why="the omnidirectional, height-commanded jump from nothing, on the default motors; without the Go2's steady "
+        "stage (on the Aliengo it made 10 of 30 stands bounce at 1.6-3.5 cm std and the first 0.66 m jump from a "
+        "stand succeed in 5 of 10, against 0 and 10 at its start)")
+"""``python train.py --task jump --robot aliengo``: the default recipe (the Go2's stage timing, without ``steady``)."""
 
 register_recipe(ALIENGO_JUMP, default=True)
 register_recipe(paper_recipe("jump", "aliengo"))
