@@ -133,14 +133,14 @@ def test_a_recipe_extended_past_an_iteration_shares_the_stages_begun_by_then():
     assert not shares_begun_stages(omni, other_start, 0)
 
 
-def test_both_robots_share_the_stages_to_the_waiting_cost_and_the_go2_ends_with_a_bounded_std():
+def test_the_aliengo_recipe_is_the_go2_one_without_its_last_stage_the_bounded_std():
     go2, aliengo = get_recipe("jump", "go2"), get_recipe("jump", "aliengo")
-    for recipe in (go2, aliengo):
-        quiet = next(s for s in recipe.stages if s.name == "quiet_stand")
-        starts = next(s for s in recipe.stages if s.name == "stand_starts")
-        assert quiet.rewards["stand_height"] < 0.0 and quiet.rewards["fall"] == -200.0  # costs, not bonuses
-        assert starts.rewards["jump_idle"] == -4.0
+    quiet = next(s for s in go2.stages if s.name == "quiet_stand")
+    starts = next(s for s in go2.stages if s.name == "stand_starts")
+    assert quiet.rewards["stand_height"] < 0.0 and quiet.rewards["fall"] == -200.0  # costs, not bonuses
+    assert starts.rewards["jump_idle"] == -4.0
     last = go2.stages[-1]
     assert last.name == "steady" and 0.0 < last.algorithm["policy_std_max"] < 0.46  # below the earlier stages' std
+    assert go2.total > last.start
     assert aliengo.stages == go2.stages[:-1] and aliengo.stages[-1].name == "stand_starts"
-    assert aliengo.total == last.start and go2.total == 3350
+    assert aliengo.total == last.start

@@ -30,7 +30,7 @@ ALIENGO_JUMP = Recipe(
                        stand_starts=2850, steady=None),
     why="the omnidirectional, height-commanded jump from nothing, on the default motors; without the Go2's steady "
         "stage (on the Aliengo it made 10 of 30 stands bounce at 1.6-3.5 cm std and the first 0.66 m jump from a "
-        "stand succeed in 5 of 10, against 0 and 10 at its start)")
+        "stand succeed in 5 of 10, against 1 of 30 and 10 of 10 at its start)")
 """``python train.py --task jump --robot aliengo``: the default recipe (the Go2's stage timing, without ``steady``)."""
 
 register_recipe(ALIENGO_JUMP, default=True)
