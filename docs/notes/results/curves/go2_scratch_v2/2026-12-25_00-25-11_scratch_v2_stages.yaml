@@ -25,3 +25,13 @@ segments:
   last: 2849
   env_steps: 3686400
   wall_s: 826.4
+- stage: stand_starts
+  first: 2850
+  last: 3149
+  env_steps: 7372800
+  wall_s: 1786.0
+- stage: steady
+  first: 3150
+  last: 3349
+  env_steps: 4915200
+  wall_s: 1285.6
