@@ -160,15 +160,20 @@ def _resumed_recipe(kept: Recipe, named: Recipe | None, iteration: int, where: s
 
 
 def _continuation(kept: Recipe, named: Recipe) -> Recipe | None:
-    """``kept``'s stages, then ``named``'s stages that start at or after ``kept.total``, as recipe ``named.name``
-    (None where the two differ in task, robot or starting options, or ``named`` has no stage past that end)."""
+    """``kept``'s stages, then ``named``'s stages past the last one whose name ``kept`` also has, each as long as
+    ``named`` declares it and the first starting at ``kept.total``, as recipe ``named.name`` (None where the two
+    differ in task, robot or starting options, or ``named`` has no stage past those they share)."""
     if (kept.task, kept.robot, dict(kept.env_options)) != (named.task, named.robot, dict(named.env_options)):
         return None
-    later = tuple(st for st in named.stages if st.start >= kept.total)
+    names = {st.name for st in kept.stages}
+    shared = [i for i, st in enumerate(named.stages) if st.name in names]
+    later = named.stages[shared[-1] + 1 if shared else 0:]
     if not later:
         return None
-    why = f"{kept.name!r} as the checkpoint ran it, then {named.name!r} from iteration {kept.total} on"
-    return dataclasses.replace(named, stages=(*kept.stages, *later), why=why)
+    shift = kept.total - later[0].start
+    later = tuple(dataclasses.replace(st, start=st.start + shift) for st in later)
+    why = f"{kept.name!r} as the checkpoint ran it, then {named.name!r}'s later stages from iteration {kept.total} on"
+    return dataclasses.replace(named, stages=(*kept.stages, *later), total=named.total + shift, why=why)
 
 
 def run_recipe(runner: Any, recipe: Recipe, base: EnvCfg, build_env: Callable[[EnvCfg, int], Any], end: int,

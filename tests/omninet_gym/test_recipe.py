@@ -142,5 +142,6 @@ def test_the_aliengo_recipe_is_the_go2_one_without_its_last_stage_the_bounded_st
     last = go2.stages[-1]
     assert last.name == "steady" and 0.0 < last.algorithm["policy_std_max"] < 0.46  # below the earlier stages' std
     assert go2.total > last.start
-    assert aliengo.stages == go2.stages[:-1] and aliengo.stages[-1].name == "stand_starts"
-    assert aliengo.total == last.start
+    # the same stages, each robot with its own start iterations
+    assert [dataclasses.replace(s, start=0) for s in aliengo.stages] == [dataclasses.replace(s, start=0) for s in go2.stages[:-1]]
+    assert aliengo.stages[-1].name == "stand_starts" and aliengo.total > aliengo.stages[-1].start

@@ -75,7 +75,7 @@ def test_presets_and_overrides(train):
     cfg = train.resolve_cfg(args)
     assert (cfg.preset, cfg.num_envs, cfg.max_iterations, cfg.obs_variant) == ("paper", 8, 5000, "no-vel")
     cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu"]))
-    assert (cfg.recipe, cfg.max_iterations, cfg.chain_total, cfg.save_interval) == ("omni", 3350, True, 25)
+    assert (cfg.recipe, cfg.max_iterations, cfg.chain_total, cfg.save_interval) == ("omni", 2750, True, 25)
     assert cfg.init_policy is None  # from nothing
     cfg = train.resolve_cfg(train.build_parser().parse_args(["--device", "cpu", "--recipe", "paper"]))
     assert (cfg.recipe, cfg.max_iterations) == ("paper", 5000)

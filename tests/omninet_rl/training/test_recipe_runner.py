@@ -96,6 +96,20 @@ def _fake_checkpoint(path, recipe: Recipe, iteration: int):
     return path
 
 
+def test_a_recipe_s_later_stages_follow_a_checkpoint_at_its_end_with_their_own_lengths(tmp_path):
+    """A checkpoint of an older, longer timing goes on with the named recipe's stages past those it shares."""
+    omni = RECIPES[("jump", "go2", "omni")]
+    athletic = RECIPES[("jump", "go2", "athletic")]
+    older = dataclasses.replace(omni, total=omni.total + 600, stages=tuple(
+        dataclasses.replace(s, start=s.start + 600 * (i > 0)) for i, s in enumerate(omni.stages)))
+    end = _fake_checkpoint(tmp_path / "end.pt", older, older.total - 1)
+    went_on = plan_recipe("jump", "go2", "athletic", {}, end, 24, log=lambda _: None).recipe
+    new = athletic.stages[len(omni.stages):]
+    assert went_on.stages[:len(omni.stages)] == older.stages and went_on.stages[len(omni.stages)].start == older.total
+    assert [s.start - older.total for s in went_on.stages[len(omni.stages):]] == [s.start - new[0].start for s in new]
+    assert went_on.total - older.total == athletic.total - new[0].start
+
+
 def test_a_resume_follows_a_declared_recipe_that_extends_the_checkpoints(tmp_path, monkeypatch):
     omni = RECIPES[("jump", "go2", "omni")]
     extra = Stage("later", omni.total, why="x", rewards={"flight_tuck": 30.0})
@@ -108,10 +122,11 @@ def test_a_resume_follows_a_declared_recipe_that_extends_the_checkpoints(tmp_pat
     assert plan.first_env_cfg.reward_weights["flight_tuck"] == 30.0
     assert plan_recipe("jump", "go2", None, {}, end, 24, log=said.append).recipe == omni  # no --recipe: its own
     # past the point where the two part, naming the other recipe is refused; without a name the checkpoint's goes on
-    moved = dataclasses.replace(longer, stages=(*omni.stages[:-1], dataclasses.replace(omni.stages[-1], start=2900),
+    parted = (omni.stages[-2].start + omni.stages[-1].start) // 2  # the last stage moved earlier
+    moved = dataclasses.replace(longer, stages=(*omni.stages[:-1], dataclasses.replace(omni.stages[-1], start=parted),
                                                 extra))
     monkeypatch.setitem(RECIPES, ("jump", "go2", "longer"), moved)
-    inside = _fake_checkpoint(tmp_path / "inside.pt", omni, 3000)
+    inside = _fake_checkpoint(tmp_path / "inside.pt", omni, parted + 10)
     with pytest.raises(ValueError, match="resume it without --recipe"):
         plan_recipe("jump", "go2", "longer", {}, inside, 24, log=said.append)
     # at the checkpoint recipe's end, the named recipe's stages past that end follow the checkpoint's own stages

@@ -25,15 +25,17 @@ class Go2JumpPlayEnvCfg(JumpPlayEnvCfg):
 
 
 GO2_JUMP = Recipe(
-    name="omni", task="jump", robot="go2", total=3350, env_options=JUMP_OPTIONS,
-    stages=jump_stages(omni=600, progress=1100, quiet=2000, stepping=2300, tuck=2500, stand_poses=2700,
-                       stand_starts=2850, steady=3150),
-    why="the omnidirectional, height-commanded jump from nothing, on the default motors")
+    name="omni", task="jump", robot="go2", total=2750, env_options=JUMP_OPTIONS,
+    stages=jump_stages(omni=500, progress=1000, quiet=1550, stepping=1800, tuck=1950, stand_poses=2150,
+                       stand_starts=2300, steady=2550),
+    why="the omnidirectional, height-commanded jump from nothing, on the default motors; the stage lengths cut to "
+        "fit 4 h on 2 cores where the run from nothing's curves had flattened (in_place 600 -> 500, progress "
+        "900 -> 550, quiet_stand 300 -> 250, stepping_stand 200 -> 150, stand_starts 300 -> 250)")
 """``python train.py --task jump --robot go2``: the default recipe."""
 
 GO2_JUMP_ATHLETIC = Recipe(
-    name="athletic", task="jump", robot="go2", total=3950, env_options=JUMP_OPTIONS,
-    stages=(*GO2_JUMP.stages, *athletic_stages(far=3350, estimator=3550, height=3750)),
+    name="athletic", task="jump", robot="go2", total=3350, env_options=JUMP_OPTIONS,
+    stages=(*GO2_JUMP.stages, *athletic_stages(far=2750, estimator=2950, height=3150)),
     why="the default recipe, then long and half-turn jumps past the paper's")
 """``--recipe athletic``: the default recipe's stages, then the stages past the paper (a run of the default recipe
 continues into them with ``--resume <its checkpoint> --recipe athletic``)."""
