@@ -92,7 +92,7 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
 
 ATHLETIC_COMMAND_RANGES: dict[str, object] = {
     "commands.lin_vel_x": (-0.3, 3.0),  # a 1.1 m cycle of ~0.55 s needs ~2 m/s; the paper's take-off: 3.08 m/s
-    "commands.yaw_rate": (-6.0, 6.0),  # 180 deg in a ~0.55 s cycle needs ~5.7 rad/s
+    "commands.yaw_rate": (-8.0, 8.0),  # 270 deg in a ~0.55 s cycle needs ~8.6 rad/s
 }
 """Command ranges past the paper's jumps (long jumps, half-turn jumps)."""
 
@@ -102,8 +102,10 @@ def athletic_stages(far: int, estimator: int, height: int) -> tuple[Stage, ...]:
     the base height from a network of its own."""
     return (
         Stage("far", far, env=ATHLETIC_COMMAND_RANGES, takeoff_assist=TakeoffAssist(0.3, 200),
-              why="v_x to 3 m/s and yaw rates to 6 rad/s (at the omni stage's tops the jumps gave 0.9 m and "
-                  "100-120 deg per cycle), landings with the commanded momentum assisted at first"),
+              why="v_x to 3 m/s and yaw rates to 8 rad/s (at the omni stage's tops the jumps gave 0.9 m and "
+                  "100-120 deg per cycle; trained to 6 rad/s they turned 190-196 deg per cycle, the command's "
+                  "rate, and asked 8 rad/s untrained 225-227 deg, best 283), landings with the commanded "
+                  "momentum assisted at first"),
         Stage("fast_estimator", estimator, algorithm={"estimator_learning_rate": 3e-4},
               why="the estimator at its own fixed learning rate: the shared KL-adapted rate falls to ~2e-5, too "
                   "slow to follow flights the policy changes (flight RMSE 2.4-3.5 cm), and the policy adapts to it "
