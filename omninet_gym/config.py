@@ -237,9 +237,6 @@ class DomainRandCfg:
     """Seconds between pushes (authors' extra)."""
     push_velocity: float = 1.0
     """Push velocity range +-[m/s] (authors' extra)."""
-    push_stand_only: bool = False
-    """Push only the robots on a stand command (no jump, no motion commanded): a stand that must step to catch
-    itself, without disturbing the jumps."""
     init_joint_scale: tuple[float, float] = (0.5, 1.5)
     """Initial joints = q^ x U(range) elementwise, clipped to limits (authors' init); (1, 1) disables."""
     init_base_velocity: float = 0.5

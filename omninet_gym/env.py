@@ -308,10 +308,8 @@ class OmniJumpEnv(gym.Env):
             return
         interval = max(1, round(r.push_interval_s / self.step_dt))
         if self.common_step_counter % interval == 0:
-            c = self.commands
-            keep = (~c.is_jump & (c.command[:, :3].abs().sum(dim=1) < 0.1)) if r.push_stand_only else None
-            ids = torch.arange(self.num_envs, device=self.device) if keep is None else keep.nonzero().flatten()
-            self.backend.set_base_velocity(ids, self.randomizer.push_velocity(int(ids.numel())))
+            ids = torch.arange(self.num_envs, device=self.device)
+            self.backend.set_base_velocity(ids, self.randomizer.push_velocity(self.num_envs))
 
     def _reset_idx(self, env_ids: torch.Tensor) -> None:
         """Start new episodes in ``env_ids``: state, commands, delays, buffers."""

@@ -177,18 +177,6 @@ def test_pushes_set_the_planar_velocity_on_their_interval():
     assert pushed == [5, 10]
 
 
-def test_stand_only_pushes_leave_the_jumping_robots_alone():
-    """With push_stand_only, a push overwrites the planar velocity of the robots on a stand command only."""
-    env = _play_env(4, randomization__push=True, randomization__push_interval_s=0.1, randomization__push_stand_only=True)
-    env.set_commands(torch.tensor([[0.0, 0.0, 0.0, 0.32], [0.0, 0.0, 0.0, 0.32], [0.0, 0.0, 0.0, 0.55],
-                                   [1.0, 0.0, 0.0, 0.32]]))
-    changed = torch.zeros(4, dtype=torch.bool)
-    for _ in range(5):
-        env.step(torch.zeros(4, 12))
-        changed |= ~torch.isclose(env.backend.state().qvel[:, :2], env.state.base_lin_vel_w[:, :2], atol=1e-6).all(1)
-    assert changed.tolist() == [True, True, False, False]
-
-
 def test_success_band_to_the_millimetre():
     """The +-0.04 m rule (eq. 5) resolved to 1 mm: 0.039 off succeeds, 0.041 off fails, on both sides."""
     from omninet_gym.config import JumpCfg
