@@ -162,13 +162,13 @@ def _resumed_recipe(kept: Recipe, named: Recipe | None, iteration: int, where: s
 def _continuation(kept: Recipe, named: Recipe) -> Recipe | None:
     """``kept``'s stages, then ``named``'s stages past the last one whose name ``kept`` also has, each as long as
     ``named`` declares it and the first starting at ``kept.total``, as recipe ``named.name`` (None where the two
-    differ in task, robot or starting options, or ``named`` has no stage past those they share)."""
+    differ in task, robot or starting options, share no stage name, or ``named`` has no stage past those)."""
     if (kept.task, kept.robot, dict(kept.env_options)) != (named.task, named.robot, dict(named.env_options)):
         return None
     names = {st.name for st in kept.stages}
     shared = [i for i, st in enumerate(named.stages) if st.name in names]
-    later = named.stages[shared[-1] + 1 if shared else 0:]
-    if not later:
+    later = named.stages[shared[-1] + 1:] if shared else ()
+    if not later:  # nothing past the shared stages, or nothing shared (another recipe altogether)
         return None
     shift = kept.total - later[0].start
     later = tuple(dataclasses.replace(st, start=st.start + shift) for st in later)
