@@ -142,6 +142,8 @@ def test_the_aliengo_recipe_is_the_go2_one_without_its_last_stage_the_bounded_st
     last = go2.stages[-1]
     assert last.name == "steady" and 0.0 < last.algorithm["policy_std_max"] < 0.46  # below the earlier stages' std
     assert go2.total > last.start
-    # the same stages, each robot with its own start iterations
-    assert [dataclasses.replace(s, start=0) for s in aliengo.stages] == [dataclasses.replace(s, start=0) for s in go2.stages[:-1]]
+    def unstarted(stages):  # the same stages, each robot with its own start iterations
+        return [dataclasses.replace(s, start=0) for s in stages]
+
+    assert unstarted(aliengo.stages) == unstarted(go2.stages[:-1])
     assert aliengo.stages[-1].name == "stand_starts" and aliengo.total > aliengo.stages[-1].start

@@ -96,7 +96,7 @@ def _fake_checkpoint(path, recipe: Recipe, iteration: int):
     return path
 
 
-def test_a_recipe_s_later_stages_follow_a_checkpoint_at_its_end_with_their_own_lengths(tmp_path):
+def test_a_recipe_s_later_stages_follow_a_checkpoint_at_its_end_with_their_own_lengths(tmp_path, monkeypatch):
     """A checkpoint of an older, longer timing goes on with the named recipe's stages past those it shares."""
     omni = RECIPES[("jump", "go2", "omni")]
     athletic = RECIPES[("jump", "go2", "athletic")]
@@ -108,8 +108,12 @@ def test_a_recipe_s_later_stages_follow_a_checkpoint_at_its_end_with_their_own_l
     assert went_on.stages[:len(omni.stages)] == older.stages and went_on.stages[len(omni.stages)].start == older.total
     assert [s.start - older.total for s in went_on.stages[len(omni.stages):]] == [s.start - new[0].start for s in new]
     assert went_on.total - older.total == athletic.total - new[0].start
-    with pytest.raises(ValueError, match="resume it without --recipe"):  # no stage in common: not a continuation
-        plan_recipe("jump", "go2", "paper", {}, end, 24, log=lambda _: None)
+    # the same starting options but no stage name in common: another recipe altogether, not a continuation
+    other = dataclasses.replace(athletic, name="other", stages=tuple(
+        dataclasses.replace(s, name=f"other_{s.name}") for s in athletic.stages))
+    monkeypatch.setitem(RECIPES, ("jump", "go2", "other"), other)
+    with pytest.raises(ValueError, match="resume it without --recipe"):
+        plan_recipe("jump", "go2", "other", {}, end, 24, log=lambda _: None)
 
 
 def test_a_resume_follows_a_declared_recipe_that_extends_the_checkpoints(tmp_path, monkeypatch):
