@@ -83,6 +83,9 @@ class AlgorithmCfg:
     recipe stage's start, or set here: at the first rollout step, after any checkpoint is loaded), trained on L_reg
     alone: the actor reads it detached (False, the paper: the estimator's channel 0, with the policy gradient).
     Once attached it stays."""
+    height_network_learning_rate: float | None = None
+    """The base height's own network's fixed Adam learning rate (with ``estimator_height_network``); None: it
+    trains in the estimator's group, at the estimator's rate."""
     policy_std_max: float | None = None
     """Upper bound on the Gaussian policy's std (every action dimension), enforced when set and after every
     optimizer step and checkpoint load; None (the paper): unbounded. The deployed policy acts with the mean action:
@@ -193,6 +196,9 @@ class TrainCfg:
         lr = self.algorithm.estimator_learning_rate
         if lr is not None and not 0.0 < lr < 1.0:
             raise ValueError(f"estimator_learning_rate must be in (0, 1) or None, got {lr}")
+        lr = self.algorithm.height_network_learning_rate
+        if lr is not None and not 0.0 < lr < 1.0:
+            raise ValueError(f"height_network_learning_rate must be in (0, 1) or None, got {lr}")
         std_max = self.algorithm.policy_std_max
         if std_max is not None and not std_max > 0.0:
             raise ValueError(f"policy_std_max must be > 0 or None, got {std_max}")

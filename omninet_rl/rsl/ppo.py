@@ -26,6 +26,9 @@ PPO_UPDATE_SHA256 = "70ae0e38b5fc39e2"
 ESTIMATOR_GROUP = "estimator"
 """Name of the optimizer parameter group holding the estimator when it has its own learning rate."""
 
+HEIGHT_GROUP = "height_estimator"
+"""Name of the optimizer parameter group holding the base height's own network when it has its own learning rate."""
+
 
 def upstream_update_hash() -> str:
     """Hash of the installed rsl-rl ``PPO.update`` source (see :data:`PPO_UPDATE_SHA256`)."""
@@ -50,7 +53,8 @@ class EstimatorPPO(PPO):
     def __init__(self, actor: MLPModel, critic: MLPModel, storage: Any, estimator_beta: float = 0.5,
                  fused_optimizer: bool = False, rollout_mixed_precision: bool = False,
                  estimator_learning_rate: float | None = None, estimator_height_network: bool = False,
-                 policy_std_max: float | None = None, **kwargs: Any) -> None:
+                 height_network_learning_rate: float | None = None, policy_std_max: float | None = None,
+                 **kwargs: Any) -> None:
         if not isinstance(actor, EstimatorActorModel):
             raise TypeError(f"EstimatorPPO needs an EstimatorActorModel actor, got {type(actor).__name__}")
         if kwargs.get("rnd_cfg"):
@@ -85,6 +89,9 @@ class EstimatorPPO(PPO):
         export is loaded, so it starts as a copy of the loaded estimator (a loaded one that has it is kept)."""
         if estimator_learning_rate is not None:
             self.set_estimator_learning_rate(estimator_learning_rate)
+        self.height_network_learning_rate: float | None = None
+        """The height network's own fixed learning rate (None: it trains in the estimator's group)."""
+        self.set_height_network_learning_rate(height_network_learning_rate)
         self.policy_std_max: float | None = None
         """Upper bound on the policy's std, enforced after every optimizer step (None: unbounded)."""
         self.set_policy_std_max(policy_std_max)
@@ -144,8 +151,11 @@ class EstimatorPPO(PPO):
 
     def _set_shared_lr(self, lr: float) -> None:
         for group in self.optimizer.param_groups:
-            if group.get("name") != ESTIMATOR_GROUP:
+            if group.get("name") not in (ESTIMATOR_GROUP, HEIGHT_GROUP):
                 group["lr"] = lr
+
+    def _group(self, name: str) -> dict | None:
+        return next((g for g in self.optimizer.param_groups if g.get("name") == name), None)
 
     def set_estimator_learning_rate(self, lr: float | None) -> None:
         """Give the estimator its own fixed Adam learning rate, or (None) the shared KL-adapted one again.
@@ -157,17 +167,18 @@ class EstimatorPPO(PPO):
         if lr is not None and not 0.0 < float(lr) < 1.0:
             raise ValueError(f"estimator_learning_rate must be in (0, 1) or None, got {lr}")
         groups = self.optimizer.param_groups
-        split = any(g.get("name") == ESTIMATOR_GROUP for g in groups)
+        split = self._group(ESTIMATOR_GROUP) is not None
         if lr is None:
             if split:  # back to one group, in the original parameter order (the optimizer state's indexing)
-                groups.remove(next(g for g in groups if g.get("name") == ESTIMATOR_GROUP))
+                groups[:] = [g for g in groups if g.get("name") != ESTIMATOR_GROUP]
                 groups[0]["params"] = list(self._one_group_order)
             self.estimator_learning_rate = None
             return
         if not split:
-            ids = {id(p) for p in self.actor.estimator_parameters()}
+            own = self._group(HEIGHT_GROUP)
+            ids = {id(p) for p in self.actor.estimator_parameters()} - {id(p) for p in (own or {"params": []})["params"]}
             params = [p for p in groups[0]["params"] if id(p) in ids]
-            if len(groups) != 1 or len(params) != len(ids):
+            if len(groups) != 1 + (own is not None) or len(params) != len(ids):
                 raise ValueError("the optimizer's parameter groups do not hold the estimator as expected")
             self._one_group_order = list(groups[0]["params"])
             groups[0]["params"] = [p for p in groups[0]["params"] if id(p) not in ids]
@@ -190,32 +201,69 @@ class EstimatorPPO(PPO):
         with torch.inference_mode(False):  # also from act(), which the rollout runs in inference mode
             params = self.actor.attach_height_network()
         groups = self.optimizer.param_groups
-        target = next((g for g in groups if g.get("name") == ESTIMATOR_GROUP), groups[0])
-        target["params"].extend(params)
+        if self.height_network_learning_rate is not None:
+            self.optimizer.add_param_group({"params": params, "lr": self.height_network_learning_rate,
+                                            "name": HEIGHT_GROUP})
+            return True
+        (self._group(ESTIMATOR_GROUP) or groups[0])["params"].extend(params)
         if self._one_group_order:
             self._one_group_order.extend(params)
         return True
 
+    def set_height_network_learning_rate(self, lr: float | None) -> None:
+        """Give the base height's own network (:meth:`enable_height_network`) its own fixed Adam learning rate, or
+        (None) train it in the estimator's group again; set before the network is attached, it applies from then.
+
+        Only L_reg reaches that network, so a fast rate there fits the height without moving the policy's other
+        inputs: the estimator's other outputs carry the policy gradient and stay at the estimator's rate.
+        """
+        if lr is not None and not 0.0 < float(lr) < 1.0:
+            raise ValueError(f"height_network_learning_rate must be in (0, 1) or None, got {lr}")
+        self.height_network_learning_rate = None if lr is None else float(lr)
+        if self.actor.height_estimator is None:
+            return
+        params = list(self.actor.height_estimator.parameters())
+        ids = {id(p) for p in params}
+        own = self._group(HEIGHT_GROUP)
+        if lr is not None and own is not None:
+            own["lr"] = float(lr)
+        elif lr is not None:  # out of the group holding it, into its own (the Adam moments stay)
+            for g in self.optimizer.param_groups:
+                g["params"] = [p for p in g["params"] if id(p) not in ids]
+            self._one_group_order = [p for p in self._one_group_order if id(p) not in ids]
+            self.optimizer.add_param_group({"params": params, "lr": float(lr), "name": HEIGHT_GROUP})
+        elif own is not None:  # back where enable_height_network puts it without a rate of its own
+            self.optimizer.param_groups[:] = [g for g in self.optimizer.param_groups if g is not own]
+            (self._group(ESTIMATOR_GROUP) or self.optimizer.param_groups[0])["params"].extend(params)
+            if self._one_group_order:
+                self._one_group_order.extend(params)
+
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
-        """rsl-rl's ``load``; an optimizer state saved with the estimator's own group gets that group first, a
-        checkpoint whose actor has a height network of its own gets one attached first, and a loaded std above
-        :attr:`policy_std_max` is clamped."""
+        """rsl-rl's ``load``, with the optimizer's groups shaped as saved first: a checkpoint whose actor has a
+        height network of its own gets one attached; a saved estimator or height-network group that this run
+        lacks is created (a saved group keeps its saved rate); one this run has but the checkpoint lacks is merged
+        for the load and split again after it, at this run's rate. A loaded std above :attr:`policy_std_max` is clamped."""
         if any(k.startswith("height_estimator.") for k in loaded_dict.get("actor_state_dict", {})):
             self.enable_height_network()
         saved = loaded_dict.get("optimizer_state_dict")
+        later: list[tuple[Any, float]] = []
         if saved is not None and (load_cfg is None or load_cfg.get("optimizer")):
-            est = [g for g in saved["param_groups"] if g.get("name") == ESTIMATOR_GROUP]
-            if est and self.estimator_learning_rate is None:
-                self.set_estimator_learning_rate(float(est[0]["lr"]))
-            elif not est and self.estimator_learning_rate is not None:
-                lr = self.estimator_learning_rate
-                self.set_estimator_learning_rate(None)
-                out = super().load(loaded_dict, load_cfg, strict)
-                self.set_estimator_learning_rate(lr)
-                self._clamp_policy_std()
-                return out
+            rates = {g.get("name"): float(g["lr"]) for g in saved["param_groups"]}
+            for name, setter, rate in ((HEIGHT_GROUP, self.set_height_network_learning_rate,
+                                        self.height_network_learning_rate),
+                                       (ESTIMATOR_GROUP, self.set_estimator_learning_rate, self.estimator_learning_rate)):
+                if name in rates and rate is None:
+                    setter(rates[name])
+                elif name not in rates and rate is not None:
+                    setter(None)
+                    later.append((setter, rate))
+            order = list(rates)
+            self.optimizer.param_groups.sort(key=lambda g: order.index(g.get("name")) if g.get("name") in order
+                                             else len(order))
         out = super().load(loaded_dict, load_cfg, strict)
-        self._clamp_policy_std()  # a loaded std above the bound
+        for setter, rate in reversed(later):
+            setter(rate)
+        self._clamp_policy_std()
         return out
 
     def get_policy(self) -> EstimatorActorModel:

@@ -26,7 +26,7 @@ from omninet_rl.rsl.vecenv import OmniNetVecEnv
 STAGE_ALGORITHM_FIELDS: tuple[str, ...] = ("entropy_coef", "learning_rate", "estimator_learning_rate", "desired_kl",
                                            "clip_param", "value_loss_coef", "estimator_beta", "max_grad_norm",
                                            "num_learning_epochs", "estimator_height_network",
-                                           "policy_std_max")
+                                           "height_network_learning_rate", "policy_std_max")
 """``AlgorithmCfg`` fields a stage may change in a running PPO (the others shape the optimizer or the storage)."""
 
 RECIPE_KEY = "recipe"
@@ -59,6 +59,8 @@ def apply_algorithm(alg: Any, deltas: dict[str, Any], at_stage_start: bool) -> N
                 alg.enable_height_network()
             elif alg.actor.height_estimator is not None:
                 raise ValueError("estimator_height_network: a height network, once attached, stays")
+        elif key == "height_network_learning_rate":
+            alg.set_height_network_learning_rate(None if value is None else float(value))
         elif key == "policy_std_max":
             alg.set_policy_std_max(None if value is None else float(value))
         elif key == "entropy_coef":

@@ -97,24 +97,24 @@ ATHLETIC_COMMAND_RANGES: dict[str, object] = {
 """Command ranges past the paper's jumps (long jumps, half-turn jumps)."""
 
 
-def athletic_stages(far: int, estimator: int, height: int) -> tuple[Stage, ...]:
-    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps, a faster estimator, then
-    the base height from a network of its own."""
+def athletic_stages(far: int, height: int) -> tuple[Stage, ...]:
+    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps, then the base height
+    from a network of its own."""
     return (
         Stage("far", far, env=ATHLETIC_COMMAND_RANGES, takeoff_assist=TakeoffAssist(0.3, 200),
               why="v_x to 3 m/s and yaw rates to 8 rad/s (at the omni stage's tops the jumps gave 0.9 m and "
                   "100-120 deg per cycle; trained to 6 rad/s they turned 190-196 deg per cycle, the command's "
                   "rate, and asked 8 rad/s untrained 225-227 deg, best 283), landings with the commanded "
                   "momentum assisted at first"),
-        Stage("fast_estimator", estimator, algorithm={"estimator_learning_rate": 3e-4},
-              why="the estimator at its own fixed learning rate: the shared KL-adapted rate falls to ~2e-5, too "
-                  "slow to follow flights the policy changes (flight RMSE 2.4-3.5 cm), and the policy adapts to it "
-                  "as it trains, unlike a refit with the policy frozen"),
-        Stage("own_height", height, algorithm={"estimator_height_network": True},
-              why="the base height from a network of its own (a copy of the estimator), read detached so that only "
-                  "L_reg trains it: through the hidden layers it shares with the other nine outputs the policy "
-                  "gradient kept the flight RMSE at 1.9-3.6 cm; the whole estimate detached met 2 cm but lost the "
-                  "first jumps from a stand, which the other nine carry (departs from the paper's Sec. II-B-3)"),
+        Stage("own_height", height, algorithm={"estimator_height_network": True, "height_network_learning_rate": 3e-4},
+              why="the base height from a network of its own (a copy of the estimator) at its own fixed rate, read "
+                  "detached so that only L_reg trains it: through the hidden layers it shares with the other nine "
+                  "outputs the policy gradient kept the flight RMSE at 1.9-3.6 cm; the whole estimate detached met "
+                  "2 cm but lost the first jumps from a stand, which the other nine carry; the whole estimator at "
+                  "3e-4 (a stage before this one) let its policy gradient move the policy's inputs: the shared "
+                  "rate fell to its 1e-5 floor, vertical success at 0.66 m fell from 94 to 80 %, the first jumps "
+                  "from a stand from 0.7 to 0.0-0.5 and the flight RMSE rose to 2.8-4.4 cm (departs from the "
+                  "paper's Sec. II-B-3)"),
     )
 
 
