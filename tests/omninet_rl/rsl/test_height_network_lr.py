@@ -17,6 +17,11 @@ def _groups(alg) -> dict[str | None, tuple[int, float]]:
     return {g.get("name"): (len(g["params"]), g["lr"]) for g in alg.optimizer.param_groups}
 
 
+def _height(alg) -> torch.nn.Module:
+    assert alg.actor.height_estimator is not None
+    return alg.actor.height_estimator
+
+
 def _all_params_once(alg) -> None:
     ids = [id(p) for g in alg.optimizer.param_groups for p in g["params"]]
     model = [id(p) for p in (*alg.actor.parameters(), *alg.critic.parameters())]
@@ -39,11 +44,11 @@ def test_the_height_network_gets_its_own_fixed_rate(rate_first, estimator_rate, 
         assert groups["estimator"] == (len(list(alg.actor.estimator.parameters())), estimator_rate)
     _all_params_once(alg)
     fill_rollout(runner)
-    before = [p.detach().clone() for p in alg.actor.height_estimator.parameters()]
+    before = [p.detach().clone() for p in _height(alg).parameters()]
     alg.desired_kl = 1e-9  # the KL schedule lowers the shared rate and leaves the height network's
     alg.update()
     assert _groups(alg)["height_estimator"][1] == 3e-4 and alg.learning_rate < 1e-3
-    assert any(not torch.equal(a, b) for a, b in zip(before, alg.actor.height_estimator.parameters()))
+    assert any(not torch.equal(a, b) for a, b in zip(before, _height(alg).parameters()))
     alg.set_height_network_learning_rate(None)  # back into the estimator's group (or the shared one)
     assert "height_estimator" not in _groups(alg)
     _all_params_once(alg)
@@ -69,13 +74,13 @@ def test_checkpoints_resume_across_both_rate_settings(saved, loading, tmp_path, 
     b = make_runner(cfg_b)
     b.load(str(tmp_path / "model_0.pt"))
     groups = _groups(b.alg)
-    for name, s, l in (("height_estimator", saved[0], loading[0]), ("estimator", saved[1], loading[1])):
-        if s is None and l is None:
+    for name, was, now in (("height_estimator", saved[0], loading[0]), ("estimator", saved[1], loading[1])):
+        if was is None and now is None:
             assert name not in groups
         else:  # the saved group and its rate where the checkpoint has one, else the run's setting
-            assert groups[name][1] == (s if s is not None else l)
+            assert groups[name][1] == (was if was is not None else now)
     _all_params_once(b.alg)
-    for p, q in zip(b.alg.actor.height_estimator.parameters(), a.alg.actor.height_estimator.parameters()):
+    for p, q in zip(_height(b.alg).parameters(), _height(a.alg).parameters()):
         assert torch.equal(b.alg.optimizer.state[p]["exp_avg"], a.alg.optimizer.state[q]["exp_avg"])
     fill_rollout(b)
     b.alg.update()
