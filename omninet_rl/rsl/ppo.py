@@ -175,8 +175,8 @@ class EstimatorPPO(PPO):
             self.estimator_learning_rate = None
             return
         if not split:
-            own = self._group(HEIGHT_GROUP)
-            ids = {id(p) for p in self.actor.estimator_parameters()} - {id(p) for p in (own or {"params": []})["params"]}
+            own = self._group(HEIGHT_GROUP)  # the height network keeps a group of its own
+            ids = {id(p) for p in self.actor.estimator_parameters()} - {id(p) for p in (own["params"] if own else ())}
             params = [p for p in groups[0]["params"] if id(p) in ids]
             if len(groups) != 1 + (own is not None) or len(params) != len(ids):
                 raise ValueError("the optimizer's parameter groups do not hold the estimator as expected")
