@@ -23,10 +23,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 from omninet_robots import ROBOTS
+from omninet_robots.spec import JOINT_PARTS, LEGS
 
 from omninet_gym.sim.motors import motor_limits
-
-JOINT_TYPES = ("hip", "thigh", "calf")
 
 
 def straight_jumps(paths: list[Path], min_vx: float) -> tuple[str, str | None, list[dict]]:
@@ -64,7 +63,7 @@ def num(x: float | None) -> float:
 
 def by_type(values: list[float]) -> np.ndarray:
     """(12,) per-joint values (leg-major, hip / thigh / calf) -> (3,) the mean over the legs per joint type."""
-    return np.asarray(values, dtype=np.float64).reshape(4, 3).mean(axis=0)
+    return np.asarray(values, dtype=np.float64).reshape(len(LEGS), len(JOINT_PARTS)).mean(axis=0)
 
 
 def main() -> None:
@@ -81,7 +80,7 @@ def main() -> None:
     x2 = no_load_speeds(robot, motor)
     jumps.sort(key=lambda j: j["forward_distance"])
     heads = ["flight [m]", "cycle [m]", "flight time [s]", "peak base speed [m/s]"]
-    heads += [f"{t} peak speed / X2" for t in JOINT_TYPES] + [f"{t} steps on curve" for t in JOINT_TYPES]
+    heads += [f"{t} peak speed / X2" for t in JOINT_PARTS] + [f"{t} steps on curve" for t in JOINT_PARTS]
     print(f"{robot}, motor {motor or 'default'}: {len(jumps)} jumps at v_x >= {a.min_vx}; X2 hip / thigh / calf "
           f"{x2[0]:.1f} / {x2[1]:.1f} / {x2[2]:.1f} rad/s")
     print("| bin | " + " | ".join(heads) + " |")
