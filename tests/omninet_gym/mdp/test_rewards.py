@@ -106,6 +106,22 @@ def test_jump_from_stand_pays_landings_after_a_long_stance_by_their_apex():
     close(R.jump_from_stand(env), [0.0, 0.0])
 
 
+def test_jump_apex_pays_every_landed_jump_by_its_apex():
+    env = fake_env()  # env 0: jump command 0.65 m, apex 0.60; env 1: a stand command
+    env.jump.touchdown = torch.tensor([True, True])
+    env.jump.jumped = torch.tensor([True, True])
+    env.jump.stance_time = torch.tensor([0.1, 0.1])  # a hop's stance pays too
+    close(R.jump_apex(env), [0.5, 0.0])
+    close(R.jump_apex(env, scale=0.05), [0.0, 0.0])
+    env.jump.apex = torch.tensor([0.67, 0.30])  # 2 cm over
+    close(R.jump_apex(env), [0.8, 0.0])
+    env.jump.jumped = torch.tensor([False, True])  # a shuffle of the feet
+    close(R.jump_apex(env), [0.0, 0.0])
+    env.jump.jumped = torch.tensor([True, True])
+    env.jump.touchdown = torch.tensor([False, False])  # still in the air
+    close(R.jump_apex(env), [0.0, 0.0])
+
+
 def test_jump_idle_counts_steps_a_jump_command_went_without_a_jump():
     env = fake_env()
     env.jump.wait_time = torch.tensor([1.2, 0.6])
