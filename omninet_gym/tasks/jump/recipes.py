@@ -97,24 +97,33 @@ ATHLETIC_COMMAND_RANGES: dict[str, object] = {
 """Command ranges past the paper's jumps (long jumps, half-turn jumps)."""
 
 
-def athletic_stages(far: int, height: int) -> tuple[Stage, ...]:
-    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps, then the base height
-    from a network of its own."""
+def athletic_stages(far: int, apex: int) -> tuple[Stage, ...]:
+    """Stages past the omnidirectional recipe's end (per robot): long and half-turn jumps with the base height from
+    a network of its own, then every jump paid by its apex.
+
+    Args:
+        far, apex: each stage's first iteration.
+
+    Returns:
+        The two stages in order.
+    """
     return (
         Stage("far", far, env=ATHLETIC_COMMAND_RANGES, takeoff_assist=TakeoffAssist(0.3, 200),
+              algorithm={"estimator_height_network": True, "height_network_learning_rate": 3e-4},
               why="v_x to 3 m/s and yaw rates to 8 rad/s (at the omni stage's tops the jumps gave 0.9 m and "
                   "100-120 deg per cycle; trained to 6 rad/s they turned 190-196 deg per cycle, the command's "
                   "rate, and asked 8 rad/s untrained 225-227 deg, best 283), landings with the commanded "
-                  "momentum assisted at first"),
-        Stage("own_height", height, algorithm={"estimator_height_network": True, "height_network_learning_rate": 3e-4},
-              why="the base height from a network of its own (a copy of the estimator) at its own fixed rate, read "
-                  "detached so that only L_reg trains it: through the hidden layers it shares with the other nine "
-                  "outputs the policy gradient kept the flight RMSE at 1.9-3.6 cm; the whole estimate detached met "
-                  "2 cm but lost the first jumps from a stand, which the other nine carry; the whole estimator at "
-                  "3e-4 (a stage before this one) let its policy gradient move the policy's inputs: the shared "
-                  "rate fell to its 1e-5 floor, vertical success at 0.66 m fell from 94 to 80 %, the first jumps "
-                  "from a stand from 0.7 to 0.0-0.5 and the flight RMSE rose to 2.8-4.4 cm (departs from the "
-                  "paper's Sec. II-B-3)"),
+                  "momentum assisted at first; the base height from a network of its own (a copy of the "
+                  "estimator) at its own fixed rate, read detached so that only L_reg trains it (departs from the "
+                  "paper's Sec. II-B-3): through the hidden layers it shares with the other nine outputs the policy "
+                  "gradient kept the flight RMSE at 1.9-3.6 cm, the whole estimate detached lost the first jumps "
+                  "from a stand, the whole estimator at 3e-4 moved the policy's inputs faster than it could follow "
+                  "(0.66 m vertical success 94 -> 80 %), and the height network in a stage after this one cost the "
+                  "high vertical jumps (85 % at 0.66 m) where inside it they kept 91 %"),
+        Stage("apex", apex, rewards={"jump_apex": 40.0},
+              why="every jump paid by its apex (1 - |apex - h*| / 0.10): eq. 5's +-0.04 m window and Table I's "
+                  "flat e^{-20 (z* - z)^2} left the high apexes 1-2 cm low after far (mean 0.646 m at 0.66 m, "
+                  "91 % success); with it 96 %, and every other vertical command 100 %"),
     )
 
 

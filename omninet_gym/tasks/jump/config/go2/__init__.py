@@ -35,7 +35,7 @@ GO2_JUMP = Recipe(
 
 GO2_JUMP_ATHLETIC = Recipe(
     name="athletic", task="jump", robot="go2", total=3150, env_options=JUMP_OPTIONS,
-    stages=(*GO2_JUMP.stages, *athletic_stages(far=2750, height=2950)),
+    stages=(*GO2_JUMP.stages, *athletic_stages(far=2750, apex=2950)),
     why="the default recipe, then long and half-turn jumps past the paper's")
 """``--recipe athletic``: the default recipe's stages, then the stages past the paper (a run of the default recipe
 continues into them with ``--resume <its checkpoint> --recipe athletic``)."""
