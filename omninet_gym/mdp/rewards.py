@@ -178,20 +178,14 @@ def jump_from_stand(env: OmniJumpEnv, min_stance: float = FROM_STAND_S, scale: f
     the recipe's weight a pause between hops does not pay; at 2.5 times it the policy paused to be paid again, and
     paying only a command's first jump left some robots standing on jump commands
     (docs/notes/training.md, "What the first-jump bonus was paid on")."""
-    return _apex_score(env, scale) * (env.jump.stance_time >= min_stance)
+    return jump_apex(env, scale) * (env.jump.stance_time >= min_stance)
 
 
 def jump_apex(env: OmniJumpEnv, scale: float = 0.10) -> torch.Tensor:
-    """On the touch-down of every jump command's jump: 1 - |apex - h*| / ``scale``, clipped to [0, 1] (shaping
-    option, not in Table I). Eq. 5's +-0.04 m window pays a jump 3.9 cm low as much as an exact one, and Table I's
-    e^{-20 (z* - z)^2} is flat there (0.97 at 4 cm), so nothing pulls a policy whose apexes sit 1-3 cm low onto the
-    command; this term pays every centimetre."""
-    return _apex_score(env, scale)
-
-
-def _apex_score(env: OmniJumpEnv, scale: float) -> torch.Tensor:
-    """1 - |apex - h*| / scale in [0, 1] on the touch-down step of a jump command's jump (``JumpTracker.jumped``),
-    else 0. Shape: (num_envs,)."""
+    """On the touch-down of every jump command's jump (``JumpTracker.jumped``): 1 - |apex - h*| / ``scale``, clipped
+    to [0, 1], else 0 (shaping option, not in Table I). Eq. 5's +-0.04 m window pays a jump 3.9 cm low as much as an
+    exact one, and Table I's e^{-20 (z* - z)^2} is flat there (0.97 at 4 cm), so nothing pulls a policy whose apexes
+    sit 1-3 cm low onto the command; this term pays every centimetre. Shape: (num_envs,)."""
     j = env.jump
     landed = j.touchdown & j.jumped & env.commands.is_jump
     return (1.0 - (j.apex - env.commands.command[:, 3]).abs() / scale).clamp(0.0, 1.0) * landed

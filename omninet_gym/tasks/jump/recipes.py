@@ -123,7 +123,7 @@ def athletic_stages(far: int, apex: int) -> tuple[Stage, ...]:
         Stage("apex", apex, rewards={"jump_apex": 40.0},
               why="every jump paid by its apex (1 - |apex - h*| / 0.10): eq. 5's +-0.04 m window and Table I's "
                   "flat e^{-20 (z* - z)^2} left the high apexes 1-2 cm low after far (mean 0.646 m at 0.66 m, "
-                  "91 % success); with it 96 %, and every other vertical command 100 %"),
+                  "91 % success); with it 96 % on the command file (92 % over 30 trials) and 99-100 % at 0.45-0.60 m"),
     )
 
 
