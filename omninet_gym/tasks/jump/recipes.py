@@ -120,10 +120,12 @@ def athletic_stages(far: int, apex: int) -> tuple[Stage, ...]:
                   "from a stand, the whole estimator at 3e-4 moved the policy's inputs faster than it could follow "
                   "(0.66 m vertical success 94 -> 80 %), and the height network in a stage after this one cost the "
                   "high vertical jumps (85 % at 0.66 m) where inside it they kept 91 %"),
-        Stage("apex", apex, rewards={"jump_apex": 40.0},
+        Stage("apex", apex, rewards={"jump_apex": 80.0}, algorithm={"height_network_learning_rate": 1e-3},
               why="every jump paid by its apex (1 - |apex - h*| / 0.10): eq. 5's +-0.04 m window and Table I's "
                   "flat e^{-20 (z* - z)^2} left the high apexes 1-2 cm low after far (mean 0.646 m at 0.66 m, "
-                  "91 % success); with it 96 % on the command file (92 % over 30 trials) and 99-100 % at 0.45-0.60 m"),
+                  "91 % success); at 80 with the height network at 1e-3 the flight RMSE is <= 2 cm on every command "
+                  "file, where 40 at 3e-4 left three commands at 2.1-2.3 cm for the same vertical success over 80 "
+                  "trials (91-92 % at 0.66 m)"),
     )
 
 
