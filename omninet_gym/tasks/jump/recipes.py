@@ -92,7 +92,7 @@ def jump_stages(omni: int, progress: int, quiet: int, stepping: int, tuck: int, 
 
 ATHLETIC_COMMAND_RANGES: dict[str, object] = {
     "commands.lin_vel_x": (-0.3, 3.0),  # a 1.1 m cycle of ~0.55 s needs ~2 m/s; the paper's take-off: 3.08 m/s
-    "commands.yaw_rate": (-8.0, 8.0),  # 270 deg in a ~0.55 s cycle needs ~8.6 rad/s
+    "commands.yaw_rate": (-10.0, 10.0),  # 270 deg in a ~0.55 s cycle needs ~8.6 rad/s; trained to 8 it turned ~210
 }
 """Command ranges past the paper's jumps (long jumps, half-turn jumps)."""
 
@@ -110,9 +110,10 @@ def athletic_stages(far: int, apex: int) -> tuple[Stage, ...]:
     return (
         Stage("far", far, env=ATHLETIC_COMMAND_RANGES, takeoff_assist=TakeoffAssist(0.3, 200),
               algorithm={"estimator_height_network": True, "height_network_learning_rate": 3e-4},
-              why="v_x to 3 m/s and yaw rates to 8 rad/s (at the omni stage's tops the jumps gave 0.9 m and "
+              why="v_x to 3 m/s and yaw rates to 10 rad/s (at the omni stage's tops the jumps gave 0.9 m and "
                   "100-120 deg per cycle; trained to 6 rad/s they turned 190-196 deg per cycle, the command's "
-                  "rate, and asked 8 rad/s untrained 225-227 deg, best 283), landings with the commanded "
+                  "rate; trained to 8 rad/s the recipe's output turned 201-213 deg per cycle there, best 248, "
+                  "and trained to 10 it turns 229-232 deg at 10 rad/s, best 275-280), landings with the commanded "
                   "momentum assisted at first; the base height from a network of its own (a copy of the "
                   "estimator) at its own fixed rate, read detached so that only L_reg trains it (departs from the "
                   "paper's Sec. II-B-3): through the hidden layers it shares with the other nine outputs the policy "
@@ -120,12 +121,12 @@ def athletic_stages(far: int, apex: int) -> tuple[Stage, ...]:
                   "from a stand, the whole estimator at 3e-4 moved the policy's inputs faster than it could follow "
                   "(0.66 m vertical success 94 -> 80 %), and the height network in a stage after this one cost the "
                   "high vertical jumps (85 % at 0.66 m) where inside it they kept 91 %"),
-        Stage("apex", apex, rewards={"jump_apex": 80.0}, algorithm={"height_network_learning_rate": 1e-3},
+        Stage("apex", apex, rewards={"jump_apex": 80.0}, algorithm={"height_network_learning_rate": 2e-3},
               why="every jump paid by its apex (1 - |apex - h*| / 0.10): eq. 5's +-0.04 m window and Table I's "
                   "flat e^{-20 (z* - z)^2} left the high apexes 1-2 cm low after far (mean 0.646 m at 0.66 m, "
-                  "91 % success); at 80 with the height network at 1e-3 the flight RMSE is <= 2 cm on every command "
-                  "file, where 40 at 3e-4 left three commands at 2.1-2.3 cm for the same vertical success over 80 "
-                  "trials (91-92 % at 0.66 m)"),
+                  "91 % success); at 80 the vertical success is >= 95 % on the command file after the 10 rad/s far "
+                  "stage, the height network at 2e-3 keeps its flight RMSE at 0.6-2.3 cm (1e-3: 94 % at 0.66 m; "
+                  "3e-3: a demo fall; 40 at 3e-4 after the 8 rad/s far: 2.1-2.3 cm on three commands)"),
     )
 
 
