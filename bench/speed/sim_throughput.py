@@ -2,6 +2,7 @@
 
     python bench/speed/sim_throughput.py --num-envs 4096 [--steps 50] [--task jump] [--robot go2] [--json]
     python bench/speed/sim_throughput.py --num-envs 4096 --backend warp --device cuda     # MuJoCo Warp on a GPU
+    python bench/speed/sim_throughput.py --num-envs 1024 --terrain flat rough             # what the height field costs
 
 "full" times ``env.step`` (actions -> targets, physics, state read, jump bookkeeping, rewards, terminations,
 resets, observations). "raw" times the backend alone (targets -> physics, no reads) on the env's own
@@ -37,10 +38,11 @@ def _sync(device: torch.device) -> None:
 
 
 def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, warmup: int, seed: int, cone: str,
-        backend: str = "cpu", device: str = "cpu", motor: str | None = None) -> dict:
+        backend: str = "cpu", device: str = "cpu", motor: str | None = None, terrain: str = "flat") -> dict:
     cfg = make_cfg(task, robot)
     cfg.sim.cone = cone
     cfg.motor = motor
+    cfg.terrain.type = terrain
     env = make_env(task, robot, num_envs=num_envs, seed=seed, cfg=cfg, backend=backend, device=device)
     dev = env.device
     gen = torch.Generator(device=dev).manual_seed(seed)
@@ -84,6 +86,7 @@ def run(num_envs: int, steps: int, task: str, robot: str, action_std: float, war
         "robot": robot,
         "cone": c.sim.cone,
         "motor": env.motor,
+        "terrain": c.terrain.type,
         "backend": c.backend,
         "device": str(dev),
         "decimation": c.sim.decimation,
@@ -118,20 +121,24 @@ def main() -> None:
     p.add_argument("--device", default="cpu", help="torch device of the env: cpu | cuda | cuda:<i>")
     p.add_argument("--motor", nargs="+", default=["unitree"], choices=["unitree", "dcmotor", "ideal"],
                    help="motor model(s), measured one after the other in the same run")
-    p.add_argument("--json", action="store_true", help="print one JSON object per motor model")
+    p.add_argument("--terrain", nargs="+", default=["flat"], choices=["flat", "rough"],
+                   help="ground(s), measured one after the other in the same run (rough: the height field)")
+    p.add_argument("--json", action="store_true", help="print one JSON object per motor model and terrain")
     a = p.parse_args()
-    for motor in a.motor:
-        r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed, a.cone, a.backend, a.device,
-                motor)
-        if a.json:
-            print(json.dumps(r))
-        else:
-            report(r)
+    for terrain in a.terrain:
+        for motor in a.motor:
+            r = run(a.num_envs, a.steps, a.task, a.robot, a.action_std, a.warmup, a.seed, a.cone, a.backend,
+                    a.device, motor, terrain)
+            if a.json:
+                print(json.dumps(r))
+            else:
+                report(r)
 
 
 def report(r: dict) -> None:
     print(
-        f"N={r['num_envs']} {r['task']}/{r['robot']} motor={r['motor']} cone={r['cone']} threads={r['threads']} "
+        f"N={r['num_envs']} {r['task']}/{r['robot']} motor={r['motor']} terrain={r['terrain']} cone={r['cone']} "
+        f"threads={r['threads']} "
         f"backend={r['backend']} device={r['device']}\n"
         f"  full env.step : {r['full_env_steps_per_s']:9.0f} env-steps/s  ({r['full_ms_per_step']:.1f} ms/step, "
         f"cpu {r['full_cpu_ms_per_step']:.1f} ms)\n"
