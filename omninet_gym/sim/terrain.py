@@ -89,7 +89,12 @@ class TerrainHeights:
 
 
 def prepare_terrain(model: mujoco.MjModel, cfg: TerrainCfg, device: torch.device) -> TerrainHeights:
-    """Fill the model's height field (rough scenes) and return the matching height lookup."""
+    """Fill the model's height field (rough scenes) and return the matching height lookup.
+
+    The field's elevation is set to the generated terrain's highest point, so the surface MuJoCo collides with is
+    exactly ``heights``: MuJoCo skips the cells of a geom's footprint that lie below the geom, and a top at the
+    scene's 0.2 m left every low geom testing every cell (a rough-ground step costs ≈ 13 % less CPU time; benchmark
+    in docs/notes/benchmarks.md, "Rough ground")."""
     if cfg.type == "flat":
         return TerrainHeights(None, 0.0, 0.0, device)
     if cfg.type != "rough":
@@ -101,5 +106,7 @@ def prepare_terrain(model: mujoco.MjModel, cfg: TerrainCfg, device: torch.device
     heights = generate_heights(cfg, nrow, ncol, size_x, size_y)
     if heights.max() > elevation:
         raise ValueError(f"terrain roughness {cfg.roughness} m exceeds the height field's elevation {elevation} m")
-    model.hfield_data[:] = (heights / elevation).reshape(-1)
+    top = max(float(heights.max()), 1e-3)
+    model.hfield_size[0, 2] = top
+    model.hfield_data[:] = (heights / top).reshape(-1)
     return TerrainHeights(heights, size_x, size_y, device)
