@@ -92,9 +92,9 @@ def prepare_terrain(model: mujoco.MjModel, cfg: TerrainCfg, device: torch.device
     """Fill the model's height field (rough scenes) and return the matching height lookup.
 
     The field's elevation is set to the generated terrain's highest point, so the surface MuJoCo collides with is
-    exactly ``heights``: MuJoCo skips the cells of a geom's footprint that lie below the geom, and a top at the
-    scene's 0.2 m left every low geom testing every cell (a rough-ground step costs ≈ 13 % less CPU time; benchmark
-    in docs/notes/benchmarks.md, "Rough ground")."""
+    exactly ``heights`` and a geom above the terrain's highest point needs no height-field test; with the scene's
+    0.2 m top every geom lower than 0.2 m went through one (a rough-ground step costs ≈ 13 % less CPU time;
+    benchmark in docs/notes/benchmarks.md, "Rough ground")."""
     if cfg.type == "flat":
         return TerrainHeights(None, 0.0, 0.0, device)
     if cfg.type != "rough":
