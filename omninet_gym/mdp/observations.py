@@ -11,7 +11,6 @@ import torch
 from omninet_gym.config import ObservationsCfg
 from omninet_gym.mdp.robot_state import RobotState
 from omninet_gym.sim.terrain import TerrainHeights
-from omninet_gym.utils.rotations import quat_rotate, yaw_quat
 
 POLICY_LAYOUT: tuple[tuple[str, int, str], ...] = (
     ("base_ang_vel", 3, "ang_vel_scale"),
@@ -124,7 +123,7 @@ class HeightScan:
         xs = (torch.arange(nx, device=device) - (nx - 1) / 2) * cfg.scan_spacing
         ys = (torch.arange(ny, device=device) - (ny - 1) / 2) * cfg.scan_spacing
         gx, gy = torch.meshgrid(xs, ys, indexing="ij")  # x-major flatten order, as the authors
-        self.points_b = torch.stack([gx, gy, torch.zeros_like(gx)], dim=-1).reshape(-1, 3)
+        self.points_b = torch.stack([gx, gy], dim=-1).reshape(-1, 2)  # (P, 2) in the yaw frame
         self.cfg = cfg
         self.offset = offset
 
@@ -139,9 +138,10 @@ class HeightScan:
         if terrain.flat:
             h = torch.zeros(n, self.num_points, device=s.base_pos.device)
         else:
-            q = yaw_quat(s.yaw)[:, None, :].expand(n, self.num_points, 4)
-            pts = quat_rotate(q, self.points_b.expand(n, -1, -1)) + s.base_pos[:, None, :]
-            h = terrain(pts[..., :2])
+            c, si = torch.cos(s.yaw)[:, None], torch.sin(s.yaw)[:, None]  # the yaw rotation, in the plane
+            px, py = self.points_b[:, 0], self.points_b[:, 1]
+            xy = torch.stack([c * px - si * py, si * px + c * py], dim=-1) + s.base_pos[:, None, :2]
+            h = terrain(xy)
         rel = s.base_pos[:, 2:3] - self.offset - h
         return rel.clamp(-self.cfg.scan_clip, self.cfg.scan_clip) * self.cfg.scan_scale
 
